@@ -1,0 +1,171 @@
+"""The ``geosim`` command line: thin commands that parse, call the library and print.
+
+Heavy modules (numpy, gmsh, pyvista, numba) are imported inside the commands so that
+``geosim --help`` answers at once.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import click
+
+from geosim import __version__
+from geosim.errors import GeosimError
+
+SCENE_HELP = (
+    "SCENE is a scene file (TOML) or the name of a built-in scene (tunnel_quick, tunnel_void, "
+    "beam_sphere, plate_sphere, triaxial); without it, the built-in tunnel_quick is used."
+)
+
+set_option = click.option(
+    "--set", "overrides", multiple=True, metavar="PATH=VALUE",
+    help="Override a scene value, e.g. --set tunnel.diameter=4.0 or "
+         "--set 'stages[3].radii=[0.5, 1.0]'. Values are TOML literals; repeatable. "
+         "Overrides are validated like the file.",
+)
+
+
+class _Group(click.Group):
+    """Turns a GeosimError into one line on stderr and exit status 2 (no traceback)."""
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except GeosimError as exc:
+            if ctx.params.get("debug"):
+                raise
+            click.echo(f"error: {exc}", err=True)
+            sys.exit(2)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"],
+                                           "max_content_width": 100})
+@click.option("--debug", is_flag=True, help="Show the full traceback when something fails.")
+@click.version_option(__version__, prog_name="geosim")
+def main(debug: bool) -> None:
+    """geosim: coupled finite-discrete element analysis of soil-structure interaction
+    around tunnels (Dang & Meguid 2011).
+
+    A run starts from a scene file (TOML): the soil box, the tunnel and its lining, the
+    zone where discrete spheres replace the finite elements, the construction stages
+    (initial stress, excavation, lining, void) and the solver tolerances. Coordinates:
+    x across the tunnel, y along its axis, z up with the ground surface at z = 0; SI units.
+
+    \b
+    Typical session:
+      geosim check workflows/tunnel_void.toml        validate and summarise a scene
+      geosim mesh workflows/tunnel_void.toml -o mesh.vtu --png mesh.png
+      geosim run                                     the built-in default scene
+    """
+
+
+def _load(scene, overrides):
+    from geosim.scene.load import load_scene
+
+    return load_scene(scene, tuple(overrides))
+
+
+@main.command()
+@click.argument("scene", required=False)
+@set_option
+def check(scene: str | None, overrides: tuple[str, ...]) -> None:
+    """Validate SCENE and print a short summary.
+
+    The summary gives the domain, the element and node counts, the DE zone's volume and an
+    estimate of its number of spheres, and the stages. An invalid scene prints one line
+    naming the file, the field and the bad value, and exits with status 2.
+
+    """
+    from geosim.geometry.summary import describe
+
+    sc = _load(scene, overrides)
+    info = describe(sc)
+    click.echo(f"{info['name']} ({info['kind']}): valid")
+    for key, value in info.items():
+        if key in ("name", "kind", "stages"):
+            continue
+        if isinstance(value, float):
+            value = f"{value:,.4g}"
+        elif isinstance(value, int):
+            value = f"{value:,}"
+        click.echo(f"  {key.replace('_', ' ')}: {value}")
+    click.echo("  stages:")
+    for i, st in enumerate(info["stages"]):
+        click.echo(f"    {i}. {st}")
+
+
+check.help += "\n\n" + SCENE_HELP
+
+
+@main.command()
+@click.argument("scene", required=False)
+@click.option("-o", "--output", "output", type=click.Path(dir_okay=False), default="mesh.vtu",
+              show_default=True, help="VTU file to write (opens in ParaView, pyvista, meshio).")
+@click.option("--png", type=click.Path(dir_okay=False), default=None,
+              help="Also write an off-screen picture of the mesh to this PNG file.")
+@set_option
+def mesh(scene: str | None, output: str, png: str | None, overrides: tuple[str, ...]) -> None:
+    """Mesh SCENE with 8-node hexahedra (and quad4 shells) and write it as VTU.
+
+    The soil is swept from a gmsh quad mesh of the cross-section, graded from mesh.near at
+    the tunnel wall to mesh.far away from it; the DE zone is left out (spheres fill it) and
+    its boundary faces, the tunnel wall, the lining and the outer boundaries are named
+    groups, written as cell data. Prints the counts, the minimum scaled Jacobian and the
+    time taken.
+
+    """
+    from geosim.mesh.build import build_mesh
+    from geosim.mesh.io import write_vtu
+    from geosim.mesh.quality import check_jacobians
+
+    sc = _load(scene, overrides)
+    t0 = time.perf_counter()
+    m = build_mesh(sc)
+    jmin = check_jacobians(m.nodes, m.hex8)
+    elapsed = time.perf_counter() - t0
+    write_vtu(m, output)
+    click.echo(f"{sc.name}: {m.n_nodes:,} nodes, {len(m.hex8):,} hex8, {len(m.quad4):,} quad4 "
+               f"shells; min scaled Jacobian {jmin:.3f}; meshed in {elapsed:.2f} s")
+    for name, faces in m.face_sets.items():
+        click.echo(f"  {name}: {len(faces):,} faces")
+    click.echo(f"wrote {output}")
+    if png:
+        from geosim.plot.mesh import plot_mesh
+
+        plot_mesh(m, png, title=f"{sc.name}: {len(m.hex8):,} hex8, {len(m.quad4):,} shells")
+        click.echo(f"wrote {png}")
+
+
+mesh.help += "\n\n" + SCENE_HELP
+
+
+@main.command()
+@click.argument("scene", required=False)
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False), default=None,
+              help="Folder for the results (default: output.directory/<scene name> of the "
+                   "scene, i.e. out/<name>).")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
+@set_option
+def run(scene: str | None, output: str | None, quiet: bool, overrides: tuple[str, ...]) -> None:
+    """Run SCENE: the main job (the built-in tunnel_quick scene when none is given).
+
+    Writes to the output folder the resolved scene (scene.toml), the mesh (mesh.vtu) and
+    its picture (mesh.png), and a summary (summary.json). Every file is written to a
+    temporary name and renamed, so an interrupted run never leaves a half-written file.
+
+    """
+    from geosim.stages.run import run_scene
+
+    sc = _load(scene, overrides)
+    say = (lambda *_: None) if quiet else click.echo
+    result = run_scene(sc, output, say=say)
+    say(f"results in {result['directory']}")
+
+
+run.help += "\n\n" + SCENE_HELP
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
