@@ -111,20 +111,20 @@ def _sector(occ, zc: float, radius: float, angles: tuple[float, float]) -> int:
     return out[0][1]
 
 
-def _size_field(gmsh, scene: TunnelScene, core: list[int]) -> None:
+def _size_field(gmsh, scene: TunnelScene, core: list[int], factor: float = 1.0) -> None:
     m = scene.mesh
     model = gmsh.model
     wall_curves = set()
     for s in core:
-        for dim, tag in model.getBoundary([(2, s)], oriented=False):
+        for _, tag in model.getBoundary([(2, s)], oriented=False):
             wall_curves.add(tag)
     dist = model.mesh.field.add("Distance")
     model.mesh.field.setNumbers(dist, "CurvesList", sorted(wall_curves))
     model.mesh.field.setNumber(dist, "Sampling", 200)
     thr = model.mesh.field.add("Threshold")
     model.mesh.field.setNumber(thr, "InField", dist)
-    model.mesh.field.setNumber(thr, "SizeMin", m.near)
-    model.mesh.field.setNumber(thr, "SizeMax", m.far)
+    model.mesh.field.setNumber(thr, "SizeMin", factor * m.near)
+    model.mesh.field.setNumber(thr, "SizeMax", factor * m.far)
     model.mesh.field.setNumber(thr, "DistMin", 0.0)
     model.mesh.field.setNumber(thr, "DistMax", m.grading_distance)
     model.mesh.field.setAsBackgroundMesh(thr)
@@ -166,12 +166,25 @@ def mesh_section(scene: TunnelScene, verbose: bool = False) -> Section:
         for name, tags in (("soil", soil), ("tunnel_core", core), ("de_zone", de)):
             if tags:
                 gmsh.model.addPhysicalGroup(2, tags, name=name)
-        _size_field(gmsh, scene, core)
         _quad_options(gmsh)
-        try:
-            gmsh.model.mesh.generate(2)
-        except Exception as exc:  # gmsh raises a bare Exception with its log message
-            raise MeshError(f"gmsh could not mesh the tunnel cross-section: {exc}") from exc
+        # The blossom full-quad recombination nearly always leaves no triangle; where it
+        # does, mesh at twice the size and split every element into quads instead.
+        for factor, subdivide in ((1.0, 0), (2.0, 1)):
+            gmsh.model.mesh.clear()
+            for f in gmsh.model.mesh.field.list():
+                gmsh.model.mesh.field.remove(f)
+            _size_field(gmsh, scene, core, factor)
+            gmsh.option.setNumber("Mesh.SubdivisionAlgorithm", subdivide)
+            gmsh.option.setNumber("Mesh.RecombinationAlgorithm", 1 if subdivide else 3)
+            try:
+                gmsh.model.mesh.generate(2)
+            except Exception as exc:  # gmsh raises a bare Exception with its log message
+                raise MeshError(f"gmsh could not mesh the tunnel cross-section: {exc}") from exc
+            types = set()
+            for s in soil + core + de:
+                types.update(int(t) for t in gmsh.model.mesh.getElements(2, s)[0])
+            if types == {3}:
+                break
         tags, coords, _ = gmsh.model.mesh.getNodes()
         index = np.full(int(tags.max()) + 1, -1, dtype=np.int64)
         index[tags] = np.arange(len(tags))

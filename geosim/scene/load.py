@@ -204,15 +204,18 @@ def _message(err: dict, model: type[BaseModel], data: dict) -> tuple[str, list, 
         op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<",
               "less_than_equal": "<="}[kind]
         bound = next(iter(ctx.values()))
-        return f"must be {op} {bound}", loc, value
+        text = f"{bound:g}" if isinstance(bound, (int, float)) else str(bound)
+        return f"must be {op} {text}", loc, value
     if kind == "finite_number":
         return "must be a finite number", loc, value
     if kind in ("float_type", "float_parsing", "int_type", "int_parsing", "int_from_float"):
         what = "an integer" if kind.startswith("int") else "a number"
         return f"must be {what}", loc, value
-    if kind in ("literal_error", "union_tag_invalid"):
-        expected = ctx.get("expected_tags") or ctx.get("expected")
-        return f"must be one of {expected}", loc, value
+    if kind == "union_tag_invalid":
+        key = str(ctx.get("discriminator", "")).strip("'\"")
+        return f"must be one of {ctx.get('expected_tags')}", loc + [key], ctx.get("tag")
+    if kind == "literal_error":
+        return f"must be one of {ctx.get('expected')}", loc, value
     if kind == "union_tag_not_found":
         return f"needs the key {ctx.get('discriminator')!s}".replace("'", ""), loc, ConfigError._NO_VALUE
     if kind in ("too_short", "too_long"):
@@ -301,7 +304,7 @@ def _toml_value(v: Any) -> str:
         return "true" if v else "false"
     if isinstance(v, (int, float)):
         if isinstance(v, float) and not math.isfinite(v):
-            raise ConfigError("cannot write a non-finite number", value=v)
+            return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
         return repr(v)
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'

@@ -136,22 +136,24 @@ DEZone = Annotated[DEZoneBox | DEZoneShell, Field(discriminator="shape")]
 class Domain(Strict):
     """The soil box: x in [-width/2, width/2], y in [0, length], z in [-depth, 0]."""
 
-    width: Positive
-    length: Positive
-    depth: Positive
-    material: str = "soil"
+    width: Positive = Field(description="extent across the tunnel (x), m")
+    length: Positive = Field(description="extent along the tunnel axis (y), m")
+    depth: Positive = Field(description="depth below the ground surface (z), m")
+    material: str = Field("soil", description="name of the ground material in [materials]")
 
 
 class Lining(Strict):
-    thickness: Positive
-    material: str = "lining"
+    """The shell lining, activated by the ``line`` stage on the excavated wall."""
+
+    thickness: Positive = Field(description="shell thickness, m (smaller than the radius)")
+    material: str = Field("lining", description="name of an elastic material in [materials]")
 
 
 class Tunnel(Strict):
     """A circular tunnel along y, its axis at x = 0, z = -axis_depth."""
 
-    diameter: Positive
-    axis_depth: Positive
+    diameter: Positive = Field(description="excavated diameter D, m")
+    axis_depth: Positive = Field(description="depth of the axis below the surface, m")
     length: Positive | None = Field(None, description="along y from y = 0; default: whole domain")
     lining: Lining
 
@@ -309,20 +311,23 @@ class Output(Strict):
 
 
 class _SceneBase(Strict):
-    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
+    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")] = Field(
+        description="names the run and its output folder")
     description: str = ""
-    materials: dict[str, Material]
+    materials: dict[str, Material] = Field(description="named materials, [materials.NAME]")
     solver: Solver = Solver()
     output: Output = Output()
-    probes: dict[str, Vector3] = Field(default_factory=dict)
-    stages: Annotated[list[Stage], Field(min_length=1)]
+    probes: dict[str, Vector3] = Field(
+        default_factory=dict, description="named points [x, y, z] whose displacement is recorded")
+    stages: Annotated[list[Stage], Field(min_length=1)] = Field(
+        description="[[stages]] run in order, each to equilibrium")
 
 
 class TunnelScene(_SceneBase):
     kind: Literal["tunnel"]
     domain: Domain
     tunnel: Tunnel
-    de_zone: DEZone | None = None
+    de_zone: DEZone | None = Field(None, description="spheres replace the soil here; none: FE only")
     mesh: TunnelMesh
 
 

@@ -1,0 +1,35 @@
+"""Shared fixtures: the shipped scenes as raw dicts, and a writer of mutated scene files."""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+WORKFLOWS = ROOT / "workflows"
+
+
+def dump_toml(data: dict) -> str:
+    from geosim.scene.load import _dump_toml
+
+    return _dump_toml(data)
+
+
+@pytest.fixture
+def quick_raw() -> dict:
+    return tomllib.loads((WORKFLOWS / "tunnel_quick.toml").read_text())
+
+
+@pytest.fixture
+def write_scene(tmp_path):
+    """Write a dict (or raw text) as a scene file and return its path."""
+
+    def _write(data, name: str = "scene.toml") -> Path:
+        p = tmp_path / name
+        p.write_text(data if isinstance(data, str) else dump_toml(copy.deepcopy(data)))
+        return p
+
+    return _write

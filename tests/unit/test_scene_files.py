@@ -1,0 +1,39 @@
+"""Every shipped scene validates, and the resolved scene round-trips through TOML."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from geosim.scene.load import load_scene, scene_to_toml, validate_scene
+
+ROOT = Path(__file__).resolve().parents[2]
+SHIPPED = sorted((ROOT / "workflows").glob("*.toml"))
+
+
+def test_the_required_workflows_ship():
+    names = {p.stem for p in SHIPPED}
+    assert {"tunnel_void", "tunnel_quick", "beam_sphere", "plate_sphere", "triaxial"} <= names
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_shipped_scene_validates_and_round_trips(path):
+    scene = load_scene(path)
+    again = validate_scene(tomllib.loads(scene_to_toml(scene)))
+    assert again == scene
+
+
+def test_default_scene_is_tunnel_quick():
+    assert load_scene(None).name == "tunnel_quick"
+
+
+def test_paper_tunnel_follows_tables_ii_and_iii():
+    s = load_scene("tunnel_void")
+    soil = s.materials["soil"]
+    assert (soil.young, soil.poisson, soil.friction) == (150e6, 0.28, 30.0)
+    assert s.tunnel.diameter == 4.0 and s.stages[0].k0 == 0.39
+    assert [z.radius_mean for z in s.de_zone.subzones] == [0.065, 0.14]
+    assert s.stages[-1].radii == [0.25, 0.5, 0.75, 1.0, 1.25, 1.5]
+    assert s.de_zone.particles.kn == 0.75e9 and s.de_zone.particles.ks_kn == 0.02
