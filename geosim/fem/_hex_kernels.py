@@ -1,0 +1,443 @@
+"""Numba kernels of the 8-node hexahedron (small strain).
+
+Node order gmsh/VTK. Reference coordinates of node a: ``XI[a]`` in {-1, 1}^3.
+Two integrations:
+
+* one-point: uniform gradient ``b_a = (1/V) int dN_a/dx dV`` (Flanagan & Belytschko 1981),
+  exact volume, and a stiffness-type hourglass resistance on the generalised hourglass
+  displacements ``q = (1/8) gamma . u`` with the gamma projection (Belytschko et al. 1984);
+  its stiffness is the "physical" one of an assumed linear strain field in the element's
+  local frame (Belytschko & Bindeman 1993): normal strains and only those shears that are
+  linear in the coordinate normal to their plane, plane-stress moduli for the normal pairs.
+  It is exact in pure bending of a rectangular element and free of volumetric locking.
+* 2x2x2 Gauss with B-bar (mean dilatation, selective reduced): the accuracy reference.
+
+Scratch rows ``work[e]`` (``WORK`` float64) avoid any allocation in the loop.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from geosim.fem._mat_kernels import W_SIZE, stress_update
+
+XI = np.array(
+    [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1],
+     [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]], dtype=np.float64
+)
+HG = np.ascontiguousarray(
+    np.stack([XI[:, 0] * XI[:, 1], XI[:, 1] * XI[:, 2], XI[:, 2] * XI[:, 0],
+              XI[:, 0] * XI[:, 1] * XI[:, 2]])
+)  # (4, 8) hourglass base vectors: xi*eta, eta*zeta, zeta*xi, xi*eta*zeta
+GP = 1.0 / math.sqrt(3.0)
+WORK = W_SIZE + 48  # material scratch + ue (24) + q (12) + dU/dq (12)
+O_UE = W_SIZE
+O_Q = W_SIZE + 24
+O_G = W_SIZE + 36
+
+
+@njit(cache=True)
+def _dn_dxi(xi, eta, zeta, a):
+    """Derivatives of N_a = (1 + xi xi_a)(1 + eta eta_a)(1 + zeta zeta_a)/8."""
+    xa, ya, za = XI[a, 0], XI[a, 1], XI[a, 2]
+    d0 = xa * (1 + eta * ya) * (1 + zeta * za) / 8.0
+    d1 = ya * (1 + xi * xa) * (1 + zeta * za) / 8.0
+    d2 = za * (1 + xi * xa) * (1 + eta * ya) / 8.0
+    return d0, d1, d2
+
+
+@njit(cache=True)
+def _jac_at(x, conn_e, xi, eta, zeta, jac, dref):
+    """Jacobian jac[i, j] = dx_i/dxi_j and the reference derivatives dref (8, 3)."""
+    for i in range(3):
+        for j in range(3):
+            jac[i, j] = 0.0
+    for a in range(8):
+        d0, d1, d2 = _dn_dxi(xi, eta, zeta, a)
+        dref[a, 0] = d0
+        dref[a, 1] = d1
+        dref[a, 2] = d2
+        n = conn_e[a]
+        for i in range(3):
+            jac[i, 0] += x[n, i] * d0
+            jac[i, 1] += x[n, i] * d1
+            jac[i, 2] += x[n, i] * d2
+
+
+@njit(cache=True)
+def _inv_det3(j, inv):
+    det = (j[0, 0] * (j[1, 1] * j[2, 2] - j[1, 2] * j[2, 1])
+           - j[0, 1] * (j[1, 0] * j[2, 2] - j[1, 2] * j[2, 0])
+           + j[0, 2] * (j[1, 0] * j[2, 1] - j[1, 1] * j[2, 0]))
+    if det != 0.0:
+        inv[0, 0] = (j[1, 1] * j[2, 2] - j[1, 2] * j[2, 1]) / det
+        inv[0, 1] = (j[0, 2] * j[2, 1] - j[0, 1] * j[2, 2]) / det
+        inv[0, 2] = (j[0, 1] * j[1, 2] - j[0, 2] * j[1, 1]) / det
+        inv[1, 0] = (j[1, 2] * j[2, 0] - j[1, 0] * j[2, 2]) / det
+        inv[1, 1] = (j[0, 0] * j[2, 2] - j[0, 2] * j[2, 0]) / det
+        inv[1, 2] = (j[0, 2] * j[1, 0] - j[0, 0] * j[1, 2]) / det
+        inv[2, 0] = (j[1, 0] * j[2, 1] - j[1, 1] * j[2, 0]) / det
+        inv[2, 1] = (j[0, 1] * j[2, 0] - j[0, 0] * j[2, 1]) / det
+        inv[2, 2] = (j[0, 0] * j[1, 1] - j[0, 1] * j[1, 0]) / det
+    return det
+
+
+@njit(parallel=True, cache=True)
+def hex_geometry(x, conn, out_bgrad, out_vol, out_gamma, out_frame, out_half,
+                 out_dn, out_wj, out_mindet, out_lumped):
+    """Reference geometry of every hex8 (computed once).
+
+    Parameters
+    ----------
+    x : (n_nodes, 3) float64, m
+    conn : (n_hex, 8) int64
+    out_bgrad : (n_hex, 8, 3) float64, 1/m
+        Uniform gradient b_a = (1/V) int dN_a/dx dV (2x2x2 Gauss, exact for the trilinear map).
+    out_vol : (n_hex,) float64, m^3
+    out_gamma : (n_hex, 4, 8) float64
+        Hourglass vectors gamma_alpha = h_alpha - (h_alpha . x_i) b_i (orthogonal to linear fields).
+    out_frame : (n_hex, 3, 3) float64
+        Rows: local orthonormal axes from the centroid Jacobian (Gram-Schmidt).
+    out_half : (n_hex, 3) float64, m
+        Half-lengths |dx/dxi_j| at the centroid.
+    out_dn : (n_hex, 8, 8, 3) float64, 1/m
+        dN_a/dx at the eight Gauss points (for the 2x2x2 element).
+    out_wj : (n_hex, 8) float64, m^3
+        Gauss weight times det J.
+    out_mindet : (n_hex,) float64
+        Smallest det J over Gauss points and corners (<= 0 means an inverted element).
+    out_lumped : (n_hex, 8) float64, m^3
+        int N_a dV (row-sum lumped volume per node).
+    """
+    ne = conn.shape[0]
+    for e in prange(ne):
+        jac = np.empty((3, 3))
+        inv = np.empty((3, 3))
+        dref = np.empty((8, 3))
+        ce = conn[e]
+        vol = 0.0
+        mind = np.inf
+        for a in range(8):
+            out_lumped[e, a] = 0.0
+            for i in range(3):
+                out_bgrad[e, a, i] = 0.0
+        g = 0
+        for gz in (-GP, GP):
+            for gy in (-GP, GP):
+                for gx in (-GP, GP):
+                    det = _jac_at(x, ce, gx, gy, gz, jac, dref)
+                    det = _inv_det3(jac, inv)
+                    mind = min(mind, det)
+                    out_wj[e, g] = det
+                    vol += det
+                    for a in range(8):
+                        na = (1 + gx * XI[a, 0]) * (1 + gy * XI[a, 1]) * (1 + gz * XI[a, 2]) / 8.0
+                        out_lumped[e, a] += na * det
+                        for i in range(3):
+                            # dN/dx_i = sum_j dN/dxi_j * dxi_j/dx_i = dref[a, j] inv[j, i]
+                            val = dref[a, 0] * inv[0, i] + dref[a, 1] * inv[1, i] + dref[a, 2] * inv[2, i]
+                            out_dn[e, g, a, i] = val
+                            out_bgrad[e, a, i] += val * det
+                    g += 1
+        for a in range(8):
+            det = _jac_at(x, ce, XI[a, 0], XI[a, 1], XI[a, 2], jac, dref)
+            mind = min(mind, _inv_det3(jac, inv))
+        out_mindet[e] = mind
+        out_vol[e] = vol
+        if vol <= 0.0:
+            continue
+        for a in range(8):
+            for i in range(3):
+                out_bgrad[e, a, i] /= vol
+        # hourglass projection
+        for al in range(4):
+            hx0 = 0.0
+            hx1 = 0.0
+            hx2 = 0.0
+            for a in range(8):
+                n = ce[a]
+                hx0 += HG[al, a] * x[n, 0]
+                hx1 += HG[al, a] * x[n, 1]
+                hx2 += HG[al, a] * x[n, 2]
+            for a in range(8):
+                out_gamma[e, al, a] = HG[al, a] - (
+                    hx0 * out_bgrad[e, a, 0] + hx1 * out_bgrad[e, a, 1] + hx2 * out_bgrad[e, a, 2])
+        # local frame at the centroid
+        _jac_at(x, ce, 0.0, 0.0, 0.0, jac, dref)
+        l0 = math.sqrt(jac[0, 0] ** 2 + jac[1, 0] ** 2 + jac[2, 0] ** 2)
+        l1 = math.sqrt(jac[0, 1] ** 2 + jac[1, 1] ** 2 + jac[2, 1] ** 2)
+        l2 = math.sqrt(jac[0, 2] ** 2 + jac[1, 2] ** 2 + jac[2, 2] ** 2)
+        out_half[e, 0] = l0
+        out_half[e, 1] = l1
+        out_half[e, 2] = l2
+        e1 = (jac[0, 0] / l0, jac[1, 0] / l0, jac[2, 0] / l0)
+        d = jac[0, 1] * e1[0] + jac[1, 1] * e1[1] + jac[2, 1] * e1[2]
+        t0 = jac[0, 1] - d * e1[0]
+        t1 = jac[1, 1] - d * e1[1]
+        t2 = jac[2, 1] - d * e1[2]
+        lt = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+        e2 = (t0 / lt, t1 / lt, t2 / lt)
+        e3 = (e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0])
+        for i in range(3):
+            out_frame[e, 0, i] = e1[i]
+            out_frame[e, 1, i] = e2[i]
+            out_frame[e, 2, i] = e3[i]
+
+
+@njit(cache=True)
+def _hourglass(gam, R, half, vol, E, nu, G, scale, w, fe):
+    """Add the hourglass resistance to fe (8, 3) from the element displacements w[O_UE:].
+
+    q_{l,alpha} = (1/8) sum_a gamma_{alpha,a} (R u_a)_l; U(q) = sum over the three
+    assumed-strain groups (V/3)/2 [e^T D_ps e + G g^2] + (V/9)/2 E sum_l (q_{l,3}/h_l)^2;
+    f_a = sum_{alpha,l} (1/8) gamma_{alpha,a} dU/dq_{l,alpha} R_l.
+    """
+    a_, b_, c_ = half[0], half[1], half[2]
+    for l in range(3):
+        for al in range(4):
+            acc = 0.0
+            for a in range(8):
+                ul = R[l, 0] * w[O_UE + 3 * a] + R[l, 1] * w[O_UE + 3 * a + 1] + R[l, 2] * w[O_UE + 3 * a + 2]
+                acc += gam[al, a] * ul
+            w[O_Q + 4 * l + al] = acc / 8.0
+            w[O_G + 4 * l + al] = 0.0
+    qx0, qx1, qx2, qx3 = w[O_Q + 0], w[O_Q + 1], w[O_Q + 2], w[O_Q + 3]
+    qy0, qy1, qy2, qy3 = w[O_Q + 4], w[O_Q + 5], w[O_Q + 6], w[O_Q + 7]
+    qz0, qz1, qz2, qz3 = w[O_Q + 8], w[O_Q + 9], w[O_Q + 10], w[O_Q + 11]
+    v3 = scale * vol / 3.0
+    es = E / (1.0 - nu * nu)
+    # group linear in zeta: e_xx = qx2/a, e_yy = qy1/b, g_xy = qx1/b + qy2/a
+    ex = qx2 / a_
+    ey = qy1 / b_
+    gg = qx1 / b_ + qy2 / a_
+    w[O_G + 2] += v3 * es * (ex + nu * ey) / a_
+    w[O_G + 5] += v3 * es * (ey + nu * ex) / b_
+    w[O_G + 1] += v3 * G * gg / b_
+    w[O_G + 6] += v3 * G * gg / a_
+    # group linear in eta: e_xx = qx0/a, e_zz = qz1/c, g_xz = qx1/c + qz0/a
+    ex = qx0 / a_
+    ez = qz1 / c_
+    gg = qx1 / c_ + qz0 / a_
+    w[O_G + 0] += v3 * es * (ex + nu * ez) / a_
+    w[O_G + 9] += v3 * es * (ez + nu * ex) / c_
+    w[O_G + 1] += v3 * G * gg / c_
+    w[O_G + 8] += v3 * G * gg / a_
+    # group linear in xi: e_yy = qy0/b, e_zz = qz2/c, g_yz = qy2/c + qz0/b
+    ey = qy0 / b_
+    ez = qz2 / c_
+    gg = qy2 / c_ + qz0 / b_
+    w[O_G + 4] += v3 * es * (ey + nu * ez) / b_
+    w[O_G + 10] += v3 * es * (ez + nu * ey) / c_
+    w[O_G + 6] += v3 * G * gg / c_
+    w[O_G + 8] += v3 * G * gg / b_
+    # trilinear mode xi*eta*zeta
+    v9 = scale * vol / 9.0
+    w[O_G + 3] += v9 * E * qx3 / (a_ * a_)
+    w[O_G + 7] += v9 * E * qy3 / (b_ * b_)
+    w[O_G + 11] += v9 * E * qz3 / (c_ * c_)
+    for a in range(8):
+        for i in range(3):
+            acc = 0.0
+            for al in range(4):
+                ga = gam[al, a] / 8.0
+                for l in range(3):
+                    acc += ga * w[O_G + 4 * l + al] * R[l, i]
+            fe[a, i] += acc
+
+
+@njit(cache=True)
+def _strain_from(bg, w, eps):
+    """eps (6) = B u for gradients bg (8, 3) and displacements w[O_UE:O_UE+24]."""
+    for k in range(6):
+        eps[k] = 0.0
+    for a in range(8):
+        ux = w[O_UE + 3 * a]
+        uy = w[O_UE + 3 * a + 1]
+        uz = w[O_UE + 3 * a + 2]
+        b0, b1, b2 = bg[a, 0], bg[a, 1], bg[a, 2]
+        eps[0] += b0 * ux
+        eps[1] += b1 * uy
+        eps[2] += b2 * uz
+        eps[3] += b1 * ux + b0 * uy
+        eps[4] += b2 * uy + b1 * uz
+        eps[5] += b0 * uz + b2 * ux
+
+
+@njit(cache=True)
+def _add_btsigma(bg, s, wt, fe):
+    """fe[a] += wt * sigma . b_a."""
+    for a in range(8):
+        b0, b1, b2 = bg[a, 0], bg[a, 1], bg[a, 2]
+        fe[a, 0] += wt * (s[0] * b0 + s[3] * b1 + s[5] * b2)
+        fe[a, 1] += wt * (s[3] * b0 + s[1] * b1 + s[4] * b2)
+        fe[a, 2] += wt * (s[5] * b0 + s[4] * b1 + s[2] * b2)
+
+
+@njit(parallel=True, cache=True)
+def hex1_forces(u, conn, active, mat, kind, Km, Gm, Em, num, cm, sphi, cphi, spsi, sigt,
+                bgrad, vol, gamma, frame, half, hg_scale, stress, strain, epv, work, out_fe):
+    """Internal forces of one-point hex8 elements, f_e = V B^T sigma + f_hourglass.
+
+    Strain increment de = B u - strain[e]; stress[e] updated by the element's material
+    (elastic or Mohr-Coulomb); the hourglass part stays elastic. Inactive elements write
+    zeros and keep their state.
+
+    Parameters
+    ----------
+    u : (n_nodes, 3) float64, m, nodal displacements
+    stress, strain : (n_hex, 6) float64 (Pa; -), updated in place
+    epv : (n_hex,) float64, accumulated plastic volumetric strain
+    work : (n_hex, WORK) float64 scratch
+    out_fe : (n_hex, 8, 3) float64, N, element nodal forces (written)
+    """
+    ne = conn.shape[0]
+    for e in prange(ne):
+        fe = out_fe[e]
+        for a in range(8):
+            fe[a, 0] = 0.0
+            fe[a, 1] = 0.0
+            fe[a, 2] = 0.0
+        if not active[e]:
+            continue
+        w = work[e]
+        ce = conn[e]
+        for a in range(8):
+            n = ce[a]
+            w[O_UE + 3 * a] = u[n, 0]
+            w[O_UE + 3 * a + 1] = u[n, 1]
+            w[O_UE + 3 * a + 2] = u[n, 2]
+        m = mat[e]
+        eps = w[O_Q:O_Q + 6]
+        _strain_from(bgrad[e], w, eps)
+        de = w[O_G:O_G + 6]
+        se = strain[e]
+        for k in range(6):
+            de[k] = eps[k] - se[k]
+            se[k] = eps[k]
+        epv[e] += stress_update(kind[m], stress[e], de, Km[m], Gm[m], cm[m], sphi[m], cphi[m],
+                                spsi[m], sigt[m], w)
+        _add_btsigma(bgrad[e], stress[e], vol[e], fe)
+        if hg_scale > 0.0:
+            _hourglass(gamma[e], frame[e], half[e], vol[e], Em[m], num[m], Gm[m], hg_scale, w, fe)
+
+
+@njit(parallel=True, cache=True)
+def hex8_forces(u, conn, active, mat, kind, Km, Gm, cm, sphi, cphi, spsi, sigt,
+                dn, wj, bgrad, stress, strain, epv, work, out_fe):
+    """Internal forces of fully integrated 2x2x2 hex8 with B-bar (mean dilatation).
+
+    At Gauss point g the strain is eps_g = B_g u with its volumetric part replaced by the
+    element mean b . u; f = sum_g wJ_g [B_g^T sigma_g + p_g (b - B_g,vol)], p_g = tr(sigma_g)/3.
+
+    stress, strain : (n_hex, 8, 6); epv : (n_hex, 8).
+    """
+    ne = conn.shape[0]
+    for e in prange(ne):
+        fe = out_fe[e]
+        for a in range(8):
+            fe[a, 0] = 0.0
+            fe[a, 1] = 0.0
+            fe[a, 2] = 0.0
+        if not active[e]:
+            continue
+        w = work[e]
+        ce = conn[e]
+        for a in range(8):
+            n = ce[a]
+            w[O_UE + 3 * a] = u[n, 0]
+            w[O_UE + 3 * a + 1] = u[n, 1]
+            w[O_UE + 3 * a + 2] = u[n, 2]
+        m = mat[e]
+        eps = w[O_Q:O_Q + 6]
+        de = w[O_G:O_G + 6]
+        _strain_from(bgrad[e], w, eps)
+        vbar = (eps[0] + eps[1] + eps[2]) / 3.0
+        bg = bgrad[e]
+        for g in range(8):
+            _strain_from(dn[e, g], w, eps)
+            vg = (eps[0] + eps[1] + eps[2]) / 3.0
+            se = strain[e, g]
+            for k in range(3):
+                eps[k] += vbar - vg
+            for k in range(6):
+                de[k] = eps[k] - se[k]
+                se[k] = eps[k]
+            s = stress[e, g]
+            epv[e, g] += stress_update(kind[m], s, de, Km[m], Gm[m], cm[m], sphi[m], cphi[m],
+                                       spsi[m], sigt[m], w)
+            wt = wj[e, g]
+            _add_btsigma(dn[e, g], s, wt, fe)
+            p = (s[0] + s[1] + s[2]) / 3.0
+            for a in range(8):
+                for i in range(3):
+                    fe[a, i] += wt * p * (bg[a, i] - dn[e, g, a, i])
+
+
+@njit(parallel=True, cache=True)
+def hex_stiffness_rows(conn, mat, Km, Gm, Em, num, full, bgrad, vol, gamma, frame, half,
+                       hg_scale, dn, wj, out_rows, out_diag):
+    """Elastic element stiffness row sums sum_j |K_ij| and diagonal K_ii, per element DOF.
+
+    Column j of K_e is the linear elastic force of a unit displacement of DOF j (zero
+    initial stress). These feed the Gerschgorin bound (paper eq. 20) and the fictitious
+    mass. out_rows, out_diag : (n_hex, 8, 3) float64, N/m.
+    """
+    ne = conn.shape[0]
+    for e in prange(ne):
+        w = np.zeros(WORK)
+        fe = np.zeros((8, 3))
+        s = np.zeros(6)
+        eps = np.zeros(6)
+        m = mat[e]
+        for a in range(8):
+            for i in range(3):
+                out_rows[e, a, i] = 0.0
+        for j in range(24):
+            for k in range(24):
+                w[O_UE + k] = 0.0
+            w[O_UE + j] = 1.0
+            for a in range(8):
+                for i in range(3):
+                    fe[a, i] = 0.0
+            if full:
+                _strain_from(bgrad[e], w, eps)
+                vbar = (eps[0] + eps[1] + eps[2]) / 3.0
+                for g in range(8):
+                    _strain_from(dn[e, g], w, eps)
+                    vg = (eps[0] + eps[1] + eps[2]) / 3.0
+                    for k in range(3):
+                        eps[k] += vbar - vg
+                    for k in range(6):
+                        s[k] = 0.0
+                    _elastic_into(s, eps, Km[m], Gm[m])
+                    _add_btsigma(dn[e, g], s, wj[e, g], fe)
+                    p = (s[0] + s[1] + s[2]) / 3.0
+                    for a in range(8):
+                        for i in range(3):
+                            fe[a, i] += wj[e, g] * p * (bgrad[e, a, i] - dn[e, g, a, i])
+            else:
+                _strain_from(bgrad[e], w, eps)
+                for k in range(6):
+                    s[k] = 0.0
+                _elastic_into(s, eps, Km[m], Gm[m])
+                _add_btsigma(bgrad[e], s, vol[e], fe)
+                if hg_scale > 0.0:
+                    _hourglass(gamma[e], frame[e], half[e], vol[e], Em[m], num[m], Gm[m],
+                               hg_scale, w, fe)
+            for a in range(8):
+                for i in range(3):
+                    out_rows[e, a, i] += abs(fe[a, i])
+            out_diag[e, j // 3, j % 3] = fe[j // 3, j % 3]
+
+
+@njit(cache=True)
+def _elastic_into(s, eps, K, G):
+    lam = K - 2.0 * G / 3.0
+    tr = eps[0] + eps[1] + eps[2]
+    for k in range(3):
+        s[k] += lam * tr + 2.0 * G * eps[k]
+    for k in range(3, 6):
+        s[k] += G * eps[k]

@@ -1,0 +1,72 @@
+"""Verification cases of the FE solver, shared by the tests, the benchmark and the docs.
+
+Each ``run_*`` builds its mesh in numpy, solves, and returns a plain dict with the
+measured value, its closed-form reference, the relative error, the element count, the
+relaxation steps and the wall time. Nothing here is tuned to a test: the references are
+implemented from their primary sources (cited per function).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from geosim.fem.bc import BoundaryConditions
+from geosim.fem.materials import Material
+from geosim.fem.model import build_model, new_state
+from geosim.fem.relaxation import solve
+from geosim.mesh.structured import box_hex8
+
+# Fixed beam of the paper's sect. 4.1 (Table I material); geometry chosen here.
+BEAM = {"L": 10.0, "b": 0.5, "h": 0.5, "E": 30e6, "nu": 0.25, "q": 1.0e3}
+
+
+def timoshenko_clamped_udl(L: float, b: float, h: float, E: float, nu: float, q: float) -> float:
+    """Midspan deflection of a clamped-clamped beam under a uniform load q (N/m).
+
+    w = q L^4 / (384 E I) + q L^2 / (8 kappa G A), kappa = 10 (1 + nu)/(12 + 11 nu)
+    (Cowper 1966, rectangle), I = b h^3/12, A = b h, G = E / (2 (1 + nu)).
+    """
+    I = b * h**3 / 12.0
+    G = E / (2.0 * (1.0 + nu))
+    kappa = 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu)
+    return q * L**4 / (384.0 * E * I) + q * L**2 / (8.0 * kappa * G * b * h)
+
+
+def run_beam(n: tuple[int, int, int] = (20, 4, 4), integration: str = "one_point",
+             nu: float | None = None, tol: float = 1e-7, damping="adaptive",
+             max_steps: int = 200_000) -> dict:
+    """Clamped-clamped beam (both end faces fully fixed) under pressure q/b on the top face.
+
+    ``n`` = (elements along L, across b, through h). Deflection = mean u_z of the
+    midspan cross-section nodes.
+    """
+    p = dict(BEAM)
+    if nu is not None:
+        p["nu"] = nu
+    mesh = box_hex8(n, (p["L"], p["b"], p["h"]))
+    model = build_model(mesh, [Material(E=p["E"], nu=p["nu"], rho=2600.0)], integration=integration)
+    st = new_state(model)
+    bc = BoundaryConditions.empty(model).fix("xmin").fix("xmax").pressure("zmax", p["q"] / p["b"])
+    t0 = time.perf_counter()
+    res = solve(model, st, bc, tol=tol, tol_ke=1e-12, damping=damping, max_steps=max_steps)
+    wall = time.perf_counter() - t0
+    mid = np.isclose(mesh.nodes[:, 0], p["L"] / 2)
+    w = -float(st.u[mid, 2].mean())
+    ref = timoshenko_clamped_udl(p["L"], p["b"], p["h"], p["E"], p["nu"], p["q"])
+    return {"value": w, "reference": ref, "error": w / ref - 1.0, "elements": model.hex.n,
+            "steps": res.steps, "wall": wall, "result": res}
+
+
+def mc_triaxial_peak(sigma3: float, c: float, phi_deg: float) -> float:
+    """Peak deviator q = sigma1 - sigma3 of a drained triaxial compression test.
+
+    sigma1 = sigma3 Kp + 2 c sqrt(Kp), Kp = (1 + sin phi)/(1 - sin phi) (compression
+    positive here); so q = sigma3 (Kp - 1) + 2 c sqrt(Kp) = 2 sin(phi) sigma3/(1 - sin phi)
+    for c = 0.
+    """
+    s = math.sin(math.radians(phi_deg))
+    kp = (1 + s) / (1 - s)
+    return sigma3 * (kp - 1.0) + 2.0 * c * math.sqrt(kp)
