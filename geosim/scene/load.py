@@ -81,32 +81,37 @@ def _parse_value(text: str) -> Any:
         return text
 
 
+def set_value(data: dict, path: str, value: Any) -> None:
+    """Set ``value`` at a dotted/indexed ``path`` inside ``data`` (creating tables)."""
+    parts = parse_path(path.strip())
+    node: Any = data
+    for i, part in enumerate(parts[:-1]):
+        here = format_path(parts[: i + 1])
+        if isinstance(part, int):
+            if not isinstance(node, list) or part >= len(node):
+                raise ConfigError("no such list item to override", here, part)
+            node = node[part]
+        else:
+            if not isinstance(node, dict):
+                raise ConfigError("is not a table", format_path(parts[:i]) or path, node)
+            node = node.setdefault(part, {})
+    last = parts[-1]
+    if isinstance(last, int):
+        if not isinstance(node, list) or last >= len(node):
+            raise ConfigError("no such list item to override", path, last)
+    elif not isinstance(node, dict):
+        raise ConfigError("is not a table", format_path(parts[:-1]), node)
+    node[last] = value
+
+
 def apply_overrides(data: dict, overrides: list[str] | tuple[str, ...]) -> dict:
-    """Return a copy of ``data`` with each ``path=value`` override applied."""
+    """Return a copy of ``data`` with each ``path=value`` override (a TOML literal) applied."""
     data = copy.deepcopy(data)
     for item in overrides:
         if "=" not in item:
             raise ConfigError("override must look like path=value", "--set", item)
         path, text = item.split("=", 1)
-        parts = parse_path(path.strip())
-        node: Any = data
-        for i, part in enumerate(parts[:-1]):
-            here = format_path(parts[: i + 1])
-            if isinstance(part, int):
-                if not isinstance(node, list) or part >= len(node):
-                    raise ConfigError("no such list item to override", here, part)
-                node = node[part]
-            else:
-                if not isinstance(node, dict):
-                    raise ConfigError("is not a table", format_path(parts[:i]) or path, node)
-                node = node.setdefault(part, {})
-        last = parts[-1]
-        if isinstance(last, int):
-            if not isinstance(node, list) or last >= len(node):
-                raise ConfigError("no such list item to override", path, last)
-        elif not isinstance(node, dict):
-            raise ConfigError("is not a table", format_path(parts[:-1]), node)
-        node[last] = _parse_value(text.strip())
+        set_value(data, path, _parse_value(text.strip()))
     return data
 
 

@@ -1,0 +1,111 @@
+"""Sweep templates: a scene plus the parameters to vary, as a grid of runs.
+
+A template is TOML::
+
+    name = "void_size"
+    scene = "../workflows/tunnel_quick.toml"   # relative to the template file
+    [[parameters]]
+    path = "stages[3].radii"                   # any scene path, as for --set
+    values = [[0.25], [0.5], [0.75]]
+    [[parameters]]
+    path = "tunnel.lining.thickness"
+    range = { start = 0.15, stop = 0.30, num = 4 }   # inclusive, evenly spaced
+
+The members are the Cartesian product of the parameters, in order.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+from pathlib import Path
+from typing import Annotated, Any
+
+from pydantic import Field, ValidationError, model_validator
+
+from geosim.errors import ConfigError
+from geosim.scene.load import (
+    format_path,
+    read_toml,
+    resolve_scene_path,
+    set_value,
+    validate_scene,
+)
+from geosim.scene.model import Strict
+
+
+class Span(Strict):
+    start: float
+    stop: float
+    num: Annotated[int, Field(ge=1)]
+
+
+class Parameter(Strict):
+    path: Annotated[str, Field(min_length=1)]
+    values: list[Any] | None = None
+    range: Span | None = None
+    name: str | None = Field(None, description="dimension name in the combined dataset")
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.values is None) == (self.range is None):
+            raise ValueError("give exactly one of 'values' or 'range'")
+        if self.values is not None and not self.values:
+            raise ValueError("'values' is empty")
+        return self
+
+    def grid(self) -> list[Any]:
+        if self.values is not None:
+            return list(self.values)
+        r = self.range
+        if r.num == 1:
+            return [r.start]
+        return [r.start + (r.stop - r.start) * k / (r.num - 1) for k in range(r.num)]
+
+    @property
+    def dim(self) -> str:
+        return self.name or self.path.replace("[", "_").replace("]", "").replace(".", "_")
+
+
+class SweepTemplate(Strict):
+    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
+    description: str = ""
+    scene: str
+    parameters: Annotated[list[Parameter], Field(min_length=1)]
+
+
+def load_template(path: str | Path) -> tuple[SweepTemplate, dict, Path]:
+    """Read a template; return it, the raw scene dict it starts from and the scene's path."""
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(f"template file not found: {str(path)!r}")
+    data = read_toml(path)
+    try:
+        tpl = SweepTemplate.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise ConfigError(err["msg"], format_path(err["loc"]), err.get("input"),
+                          str(path)) from exc
+    scene_path = (path.parent / tpl.scene) if not Path(tpl.scene).is_absolute() else Path(tpl.scene)
+    if not scene_path.exists():
+        scene_path = resolve_scene_path(tpl.scene)
+    return tpl, read_toml(scene_path), scene_path
+
+
+def members(tpl: SweepTemplate, base: dict) -> list[tuple[dict[str, Any], dict]]:
+    """Each member's parameter values (by dimension name) and its raw scene dict."""
+    out = []
+    for combo in itertools.product(*(p.grid() for p in tpl.parameters)):
+        data = copy.deepcopy(base)
+        for p, v in zip(tpl.parameters, combo, strict=True):
+            set_value(data, p.path, v)
+        data["name"] = f"{tpl.name}-{len(out):03d}"
+        out.append(({p.dim: v for p, v in zip(tpl.parameters, combo, strict=True)}, data))
+    return out
+
+
+def validate_members(path: str | Path) -> list:
+    """Validate every member of a template; raise ConfigError naming the first bad one."""
+    tpl, base, _ = load_template(path)
+    return [(values, validate_scene(data, f"{path} (member {values})"))
+            for values, data in members(tpl, base)]
