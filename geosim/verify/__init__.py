@@ -1,0 +1,1 @@
+"""Verification: closed-form references and the cases that compare geosim against them."""

@@ -1,0 +1,131 @@
+"""Closed-form references for the tunnel verifications (plane strain, elastic ground).
+
+Each function states its derivation or primary source; the tests check them against
+limits and equilibrium, not against numbers copied from elsewhere.
+
+Angles in these functions are measured **from the crown** (0) through the spring line
+(90 degrees, +x) to the invert (180), as in geosim's results; stresses are **compression
+positive** for the in-situ field (P vertical, K·P horizontal).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+# ----------------------------------------------------------------------------- Kirsch
+
+
+def kirsch_wall(p_v: float, k: float, radius: float, shear_modulus: float, poisson: float,
+                angle_deg) -> tuple[np.ndarray, np.ndarray]:
+    """Hoop stress and excavation-induced radial displacement at the wall of an unlined hole.
+
+    Kirsch (1898), plane strain, far field σ_v = p_v (vertical) and σ_h = k·p_v
+    (compression positive). With θ measured from the crown and the tension-positive
+    far field p_x = −k p_v, p_z = −p_v:
+
+    σ_θθ(a) = (p_x + p_z) + 2 (p_x − p_z) cos 2θ          (tension positive)
+    u_r(a) = a/(4G) [(p_x + p_z) − κ (p_x − p_z) cos 2θ]   (outward positive)
+
+    with κ = 3 − 4ν; u_r is the displacement caused by the excavation (the total Kirsch
+    displacement minus that of the uniform field without the hole).
+
+    Returns
+    -------
+    hoop : ndarray, Pa, **compression positive**
+    u_r : ndarray, m, outward positive (negative: the wall moves in)
+    """
+    th = np.radians(np.asarray(angle_deg, dtype=float))
+    px, pz = -k * p_v, -p_v
+    kappa = 3.0 - 4.0 * poisson
+    c2 = np.cos(2 * th)  # cos 2θ from the crown = -cos 2θ from the spring line
+    hoop_tension = (px + pz) + 2.0 * (px - pz) * c2
+    u_r = radius / (4.0 * shear_modulus) * ((px + pz) - kappa * (px - pz) * c2)
+    return -hoop_tension, u_r
+
+
+# ---------------------------------------------------------------- lined circular tunnel
+
+
+@dataclass(frozen=True)
+class LinedTunnel:
+    """Lining forces of a wished-in-place circular tunnel (see :func:`lined_tunnel`)."""
+
+    thrust: np.ndarray  # N/m, compression positive
+    moment: np.ndarray  # N m/m, positive when the inner face is in tension
+    shear: np.ndarray  # N/m, V = (1/R) dM/dθ (θ from the crown)
+    radial_displacement: np.ndarray  # m, outward positive
+    compressibility: float  # C* (Einstein & Schwartz 1979)
+    flexibility: float  # F*
+
+
+def lined_tunnel(p_v: float, k: float, radius: float, young: float, poisson: float,
+                 lining_young: float, lining_poisson: float, thickness: float,
+                 angle_deg, slip: str = "none") -> LinedTunnel:
+    """Thrust, moment and shear in a thin elastic ring lining a hole in elastic ground.
+
+    The problem of Einstein & Schwartz (1979): plane strain, an elastic medium (E, ν) with
+    in-situ stresses P (vertical) and K·P (horizontal), a thin ring of radius R (lining
+    E_l, ν_l, thickness t) in place when the core is removed ("excavation loading": the
+    in-situ stresses exist in the ground; removing the core releases them onto the lining).
+    Interface ``slip = "none"`` (bonded) or ``"full"`` (no shear transferred).
+
+    Derivation (geosim's own; see docs/validation.md): the ground's response to the
+    released tractions is the decaying Michell solution for harmonics n = 0 and n = 2,
+    u_r = −A/(2G r) (n = 0) and, for φ = (B r⁻² + D) cos 2θ,
+    σ_rr = −(6B/r⁴ + 4D/r²) cos 2θ, σ_rθ = −(6B/r⁴ + 2D/r²) sin 2θ,
+    u_r = (2B/r³ + 4(1 − ν) D/r)/(2G) cos 2θ, u_θ = (2B/r³ − 2(1 − 2ν) D/r)/(2G) sin 2θ.
+    The ring (EA = E_l t/(1 − ν_l²), EI = E_l t³/(12(1 − ν_l²))) has membrane strain
+    ε = (v' + w)/R and bending strain κ = (v' − w'')/R² (the rotation gradient, so that a
+    uniform expansion bends nothing); virtual work per harmonic gives two equations for
+    the amplitudes of w and v. Bonded: u_r = w, u_θ = v; full slip: u_r = w and zero shear
+    traction. Four linear equations per n = 2 harmonic are solved exactly.
+
+    Returns
+    -------
+    LinedTunnel
+        Arrays over ``angle_deg`` (degrees from the crown).
+    """
+    if slip not in ("none", "full"):
+        raise ValueError(f"slip must be 'none' or 'full', got {slip!r}")
+    th_crown = np.radians(np.asarray(angle_deg, dtype=float))
+    # Work with θ from the spring line (x axis): θ_s = 90° − θ_crown, so
+    # cos 2θ_s = −cos 2θ_crown and sin 2θ_s = sin 2θ_crown.
+    c2 = -np.cos(2 * th_crown)
+    s2 = np.sin(2 * th_crown)
+    R, G, nu = radius, young / (2 * (1 + poisson)), poisson
+    ea = lining_young * thickness / (1 - lining_poisson**2)
+    ei = lining_young * thickness**3 / (12 * (1 - lining_poisson**2))
+    a, b = ea / R**2, ei / R**4
+    # In-situ tractions at r = R, tension positive: σ_rr⁰ = −p0 + p2 cos 2θ_s,
+    # σ_rθ⁰ = −p2 sin 2θ_s.
+    p0 = p_v * (1 + k) / 2
+    p2 = p_v * (1 - k) / 2
+    # n = 0: a W0 = −p0 + A/R², W0 = −A/(2 G R).
+    A = p0 / (1 / R**2 + a / (2 * G * R))
+    w0 = -A / (2 * G * R)
+    # n = 2: unknowns [B, D, W, S] (S: amplitude of the ring's tangential displacement).
+    # Loads on the ring: P_r = p2 − (6B/R⁴ + 4D/R²), P_θ = −p2 − (6B/R⁴ + 2D/R²).
+    ring_r = [6 / R**4, 4 / R**2, a + 16 * b, 2 * a + 8 * b]  # ... = p2
+    ring_t = [6 / R**4, 2 / R**2, 2 * a + 8 * b, 4 * a + 4 * b]  # ... = −p2
+    comp_r = [2 / R**3 / (2 * G), 4 * (1 - nu) / R / (2 * G), -1.0, 0.0]  # u_r − W = 0
+    if slip == "none":
+        comp_t = [2 / R**3 / (2 * G), -2 * (1 - 2 * nu) / R / (2 * G), 0.0, -1.0]  # u_θ − S
+        m = np.array([ring_r, ring_t, comp_r, comp_t])
+        rhs = np.array([p2, -p2, 0.0, 0.0])
+    else:
+        free = [6 / R**4, 2 / R**2, 0.0, 0.0]  # total shear at R: −p2 − (...) = 0
+        ring_t_free = [0.0, 0.0, 2 * a + 8 * b, 4 * a + 4 * b]  # P_θ = 0
+        m = np.array([ring_r, ring_t_free, comp_r, free])
+        rhs = np.array([p2, 0.0, 0.0, -p2])
+    _, _, W, S = np.linalg.solve(m, rhs)
+    thrust = -(ea * w0 / R + ea * (2 * S + W) / R * c2)
+    moment = -ei * (2 * S + 4 * W) / R**2 * c2
+    # V = (1/R) dM/dθ_crown, with dc2/dθ_crown = 2 sin 2θ_crown.
+    shear = -ei * (2 * S + 4 * W) / R**3 * 2 * s2
+    w = w0 + W * c2
+    c_star = young * R * (1 - lining_poisson**2) / (lining_young * thickness * (1 - poisson**2))
+    f_star = young * R**3 * (1 - lining_poisson**2) / (
+        lining_young * thickness**3 / 12 * (1 - poisson**2))
+    return LinedTunnel(thrust, moment, shear, w, float(c_star), float(f_star))
