@@ -28,13 +28,10 @@ def plot_mesh(mesh: Mesh, path: str | Path, title: str = "") -> Path:
     The view is isometric from the +x, -y side; the solid part with x > 0 is removed so the
     tunnel section and the lining show.
     """
-    import pyvista as pv
-
     from geosim.mesh.io import atomic_path
+    from geosim.plot._pv import offscreen_plotter
 
-    pv.OFF_SCREEN = True
-    plotter = pv.Plotter(off_screen=True, window_size=(1400, 1000))
-    plotter.set_background("white")
+    plotter = offscreen_plotter()
     hexes, quads = mesh.hex8, mesh.quad4
     cut = len(hexes) and "tunnel_core" in mesh.cell_sets
     for name, idx in mesh.cell_sets.items():
@@ -52,8 +49,10 @@ def plot_mesh(mesh: Mesh, path: str | Path, title: str = "") -> Path:
         f = mesh.face_sets["de_boundary"]
         plotter.add_mesh(_grid(mesh.nodes, f, 9), color=_COLOURS["de_boundary"], opacity=0.9,
                          show_edges=True, edge_color="black", line_width=0.5,
-                         label="DE zone boundary (interface facets)")
-    plotter.add_legend(bcolor="white", face="rectangle", size=(0.36, 0.16), loc="upper right")
+                         label="DE zone boundary")
+    n_entries = len(mesh.cell_sets) + len(mesh.shell_sets) + int("de_boundary" in mesh.face_sets)
+    plotter.add_legend(bcolor="white", face="rectangle", loc="upper right",
+                       size=(0.34, min(0.045 * n_entries, 0.25)))
     plotter.add_axes(xlabel="x", ylabel="y", zlabel="z")
     if title:
         plotter.add_text(title, font_size=11, color="black")
