@@ -1,1 +1,31 @@
-"""geosim.interface."""
+"""FE–DE interface: triangle facets on FE surfaces and sphere–facet contact (paper §3).
+
+Public API
+----------
+:func:`~geosim.interface.facets.build_facets`, :func:`~geosim.interface.facets.facets_from_mesh`
+    Facets from FE quads (four triangles around a centre node, eq. 29) and triangles.
+:class:`~geosim.interface.contact.Interface`, :func:`~geosim.interface.contact.interface_forces`
+    Candidate lists with contact history, and the force call of one time step.
+:func:`~geosim.interface.contact.interface_time_step`
+    The sphere-side critical step with the interface stiffness (eqs. 19, 21).
+
+Method and conventions: ``docs/interface.md``.
+"""
+
+from geosim.interface.contact import (
+    Interface,
+    interface_forces,
+    interface_stiffness,
+    interface_time_step,
+)
+from geosim.interface.facets import Facets, build_facets, facets_from_mesh
+
+__all__ = [
+    "Facets",
+    "Interface",
+    "build_facets",
+    "facets_from_mesh",
+    "interface_forces",
+    "interface_stiffness",
+    "interface_time_step",
+]

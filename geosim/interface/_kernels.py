@@ -1,0 +1,386 @@
+"""Numba kernels of the sphere–facet interface: facet update, contact loop, nodal scatter.
+
+The contact loop runs in parallel over spheres: every candidate row of a sphere and the
+sphere's force/torque are written by that sphere's iteration only, so there is no write
+race and the result does not depend on the number of threads. The scatter to the FE nodes
+is a separate serial kernel (a node collects from many spheres).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from geosim.dem.law import linear_contact, pair_parameters
+from geosim.interface._geometry import (
+    EDGE,
+    SURFACE,
+    VERTEX,
+    closest_feature,
+    facet_normal,
+    facet_spin,
+    smoothed_projection,
+)
+
+#: Tolerance on the natural coordinates for a projection to count as inside a facet.
+INSIDE_TOL = 1e-10
+
+
+@njit(cache=True)
+def update_facets(node_ids, quads, tri, active, fe_x, fe_v, x, v, normal):
+    """Gather FE nodes, place centre nodes (eq. 29), average nodal normals (eq. 39).
+
+    Parameters
+    ----------
+    node_ids : int64 (n_loc,); quads : int64 (n_q, 4); tri : int64 (n_f, 3)
+    active : bool (n_f,)
+    fe_x, fe_v : float64 (n_fe, 3), m, m/s
+    x, v, normal : float64 (n_loc + n_q, 3)
+        Output. ``x_O = ¼ Σ x_i``, ``v_O = ¼ Σ v_i`` for centre nodes; an FE node's normal is
+        the normalised sum of the unit normals of its active facets, a centre node's the
+        normalised mean of its quad's four nodal normals (eq. 39).
+    """
+    n_loc = node_ids.shape[0]
+    for i in range(n_loc):
+        k = node_ids[i]
+        for d in range(3):
+            x[i, d] = fe_x[k, d]
+            v[i, d] = fe_v[k, d]
+    for q in range(quads.shape[0]):
+        o = n_loc + q
+        for d in range(3):
+            x[o, d] = 0.25 * (x[quads[q, 0], d] + x[quads[q, 1], d] + x[quads[q, 2], d]
+                              + x[quads[q, 3], d])
+            v[o, d] = 0.25 * (v[quads[q, 0], d] + v[quads[q, 1], d] + v[quads[q, 2], d]
+                              + v[quads[q, 3], d])
+    normal[:, :] = 0.0
+    for f in range(tri.shape[0]):
+        if not active[f]:
+            continue
+        nx, ny, nz, _ = facet_normal(x, tri[f, 0], tri[f, 1], tri[f, 2])
+        for k in range(3):
+            i = tri[f, k]
+            if i < n_loc:
+                normal[i, 0] += nx
+                normal[i, 1] += ny
+                normal[i, 2] += nz
+    for i in range(n_loc):
+        s = math.sqrt(normal[i, 0] ** 2 + normal[i, 1] ** 2 + normal[i, 2] ** 2)
+        if s > 0.0:
+            for d in range(3):
+                normal[i, d] /= s
+    for q in range(quads.shape[0]):
+        o = n_loc + q
+        for d in range(3):
+            normal[o, d] = 0.25 * (normal[quads[q, 0], d] + normal[quads[q, 1], d]
+                                   + normal[quads[q, 2], d] + normal[quads[q, 3], d])
+        s = math.sqrt(normal[o, 0] ** 2 + normal[o, 1] ** 2 + normal[o, 2] ** 2)
+        if s > 0.0:
+            for d in range(3):
+                normal[o, d] /= s
+
+
+@njit(cache=True, inline="always")
+def _geometry(p, f, cx, cy, cz, r, tri, facet_edge, x, nrm, kind, fid, cpt, cnr, delta, shp):
+    """Nearest feature of facet f to the centre, contact point, normal and overlap.
+
+    Returns True if the sphere touches that feature from the facet's front side.
+    """
+    a = tri[f, 0]
+    b = tri[f, 1]
+    c = tri[f, 2]
+    z1, z2, t = smoothed_projection(x, nrm, a, b, c, cx, cy, cz)
+    n0 = 1.0 - z1 - z2
+    n1 = z1
+    n2 = z2
+    smooth = z1 >= -INSIDE_TOL and z2 >= -INSIDE_TOL and n0 >= -INSIDE_TOL
+    if smooth:
+        k = SURFACE
+        fid[p] = f
+    else:
+        k, loc, n0, n1, n2 = closest_feature(x, a, b, c, cx, cy, cz)
+        if k == EDGE:
+            fid[p] = facet_edge[f, loc]
+        elif k == VERTEX:
+            fid[p] = tri[f, loc]
+        else:
+            fid[p] = f
+    kind[p] = k
+    shp[p, 0] = n0
+    shp[p, 1] = n1
+    shp[p, 2] = n2
+    px = n0 * x[a, 0] + n1 * x[b, 0] + n2 * x[c, 0]  # eq. 32
+    py = n0 * x[a, 1] + n1 * x[b, 1] + n2 * x[c, 1]
+    pz = n0 * x[a, 2] + n1 * x[b, 2] + n2 * x[c, 2]
+    cpt[p, 0] = px
+    cpt[p, 1] = py
+    cpt[p, 2] = pz
+    mx = n0 * nrm[a, 0] + n1 * nrm[b, 0] + n2 * nrm[c, 0]  # eq. 40
+    my = n0 * nrm[a, 1] + n1 * nrm[b, 1] + n2 * nrm[c, 1]
+    mz = n0 * nrm[a, 2] + n1 * nrm[b, 2] + n2 * nrm[c, 2]
+    dx = cx - px
+    dy = cy - py
+    dz = cz - pz
+    if smooth:
+        s = math.sqrt(mx * mx + my * my + mz * mz)
+        nx = mx / s
+        ny = my / s
+        nz = mz / s
+        dist = dx * nx + dy * ny + dz * nz  # eq. 41: (x_C − x_P)·n_P
+    elif k == SURFACE:
+        # smoothed projection outside but the nearest point inside (curved normals)
+        nx, ny, nz, _ = facet_normal(x, a, b, c)
+        dist = dx * nx + dy * ny + dz * nz
+    else:
+        # edge (eqs. 47–49) or vertex (eqs. 44–45): the normal joins P to the centre
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if dx * mx + dy * my + dz * mz <= 0.0 or dist <= 1e-12 * r:
+            dist = r  # behind the facet's front side: no edge or vertex contact
+            nx, ny, nz = 0.0, 0.0, 1.0
+        else:
+            nx = dx / dist
+            ny = dy / dist
+            nz = dz / dist
+    cnr[p, 0] = nx
+    cnr[p, 1] = ny
+    cnr[p, 2] = nz
+    delta[p] = r - dist
+    return r - dist > 0.0 and dist > -r
+
+
+@njit(cache=True, parallel=True)
+def contact_forces(seg_start, cand_facet, tri, facet_edge, facet_mat, facet_active,
+                   edge_valence, node_valence, x, v, nrm,
+                   pos, vel, angvel, radius, material, sphere_active,
+                   young, ratio, tanf, beta, eta, with_rolling, dt, tol_dup,
+                   hist_s, hist_r, hist_on, kind, fid, cpt, cnr, delta, shp, weight,
+                   out_ff, out_fm, out_sphere_f, out_sphere_t):
+    """Narrow phase, duplicate correction, contact law; adds into the sphere buffers.
+
+    Parameters
+    ----------
+    seg_start : int64 (n_s + 1,); cand_facet : int64 (n_c,)
+        Candidate facets of sphere ``s`` are ``cand_facet[seg_start[s]:seg_start[s+1]]``.
+    tri, facet_edge : int64 (n_f, 3); facet_mat : int32 (n_f,); facet_active : bool (n_f,)
+    edge_valence, node_valence : int32
+        Active facets per edge / per local node.
+    x, v, nrm : float64 (n_ext, 3)
+        Facet node positions (m), velocities (m/s), averaged unit normals.
+    pos, vel, angvel : float64 (n_s, 3); radius : float64 (n_s,); material : int32 (n_s,)
+    sphere_active : bool (n_s,)
+    young, ratio, tanf, beta, eta : float64 (n_mat,)
+        Contact material arrays shared with the DE side (facets index them by
+        ``facet_mat``; see :func:`geosim.dem.law.pair_parameters`).
+    with_rolling : bool; dt : float, s; tol_dup : float, -
+        Contact points of one sphere closer than ``tol_dup·R`` are duplicates (eq. 55).
+    hist_s, hist_r : float64 (n_c, 3); hist_on : int8 (n_c,)
+        Shear force and rolling moment on the sphere, and whether the row was in contact
+        at the previous step; updated in place.
+    kind, fid, cpt, cnr, delta, shp : work rows (n_c,) / (n_c, 3)
+        Nearest feature, its id, contact point (m), normal facet→sphere, overlap (m), N_i.
+    weight : float64 (n_c,)
+        Output: ``1/n_d`` for a contact that acts, 0 otherwise (eq. 55).
+    out_ff, out_fm : float64 (n_c, 3)
+        Output: force (N) and rolling moment (N·m) on the facet, already divided by n_d.
+    out_sphere_f, out_sphere_t : float64 (n_s, 3)
+        Accumulators (N, N·m).
+
+    Returns
+    -------
+    n_contacts : int
+        Number of acting sphere–facet contacts (rows with ``weight > 0``).
+    """
+    n_s = pos.shape[0]
+    n_act = 0
+    for s in prange(n_s):
+        p0 = seg_start[s]
+        p1 = seg_start[s + 1]
+        r = radius[s]
+        for p in range(p0, p1):
+            f = cand_facet[p]
+            touch = False
+            if sphere_active[s] and facet_active[f]:
+                touch = _geometry(p, f, pos[s, 0], pos[s, 1], pos[s, 2], r, tri, facet_edge,
+                                  x, nrm, kind, fid, cpt, cnr, delta, shp)
+            else:
+                kind[p] = 0
+                fid[p] = -1
+            weight[p] = 1.0 if touch else 0.0
+        # a genuine edge/vertex contact: every active facet at that feature reports it
+        for p in range(p0, p1):
+            if weight[p] == 0.0 or kind[p] == SURFACE:
+                continue
+            cnt = 0
+            for q in range(p0, p1):
+                if kind[q] == kind[p] and fid[q] == fid[p]:
+                    cnt += 1
+            need = edge_valence[fid[p]] if kind[p] == EDGE else node_valence[fid[p]]
+            if cnt < need:
+                weight[p] = 0.0
+        # duplication number n_d (eq. 55): acting contacts at the same point
+        tol2 = (tol_dup * r) ** 2
+        for p in range(p0, p1):
+            if weight[p] == 0.0:
+                continue
+            nd = 0
+            for q in range(p0, p1):
+                if weight[q] != 0.0:
+                    dx = cpt[p, 0] - cpt[q, 0]
+                    dy = cpt[p, 1] - cpt[q, 1]
+                    dz = cpt[p, 2] - cpt[q, 2]
+                    if dx * dx + dy * dy + dz * dz <= tol2:
+                        nd += 1
+            weight[p] = 1.0 / nd
+        # a new contact continues the shear history of its duplicate, or of the nearest
+        # contact of this sphere that has just ended (sliding across an edge)
+        for p in range(p0, p1):
+            if weight[p] == 0.0 or hist_on[p] != 0:
+                continue
+            best = -1
+            bestd = r * r
+            for q in range(p0, p1):
+                if q == p or hist_on[q] == 0:
+                    continue
+                dx = cpt[p, 0] - cpt[q, 0]
+                dy = cpt[p, 1] - cpt[q, 1]
+                dz = cpt[p, 2] - cpt[q, 2]
+                d2 = dx * dx + dy * dy + dz * dz
+                if weight[q] != 0.0 and d2 > tol2:
+                    continue
+                if d2 < bestd:
+                    bestd = d2
+                    best = q
+            if best >= 0:
+                for d in range(3):
+                    hist_s[p, d] = hist_s[best, d]
+                    if with_rolling:
+                        hist_r[p, d] = hist_r[best, d]
+        for p in range(p0, p1):
+            w = weight[p]
+            if w == 0.0:
+                for d in range(3):
+                    hist_s[p, d] = 0.0
+                    out_ff[p, d] = 0.0
+                    out_fm[p, d] = 0.0
+                    if with_rolling:
+                        hist_r[p, d] = 0.0
+                hist_on[p] = 0
+                continue
+            n_act += 1
+            hist_on[p] = 1
+            f = cand_facet[p]
+            a = tri[f, 0]
+            b = tri[f, 1]
+            c = tri[f, 2]
+            k_n, k_s, tan_phi, k_r, eta_r = pair_parameters(
+                r, material[s], r, facet_mat[f], young, ratio, tanf, beta, eta)
+            # contact point velocity from the facet nodes (eq. 50)
+            ux = shp[p, 0] * v[a, 0] + shp[p, 1] * v[b, 0] + shp[p, 2] * v[c, 0]
+            uy = shp[p, 0] * v[a, 1] + shp[p, 1] * v[b, 1] + shp[p, 2] * v[c, 1]
+            uz = shp[p, 0] * v[a, 2] + shp[p, 1] * v[b, 2] + shp[p, 2] * v[c, 2]
+            wfx, wfy, wfz = facet_spin(x, v, a, b, c)  # eqs. 52–53
+            nx = cnr[p, 0]
+            ny = cnr[p, 1]
+            nz = cnr[p, 2]
+            arm = r - delta[p]
+            # the law's body i is the sphere, j the facet; its normal points i → j
+            fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact(
+                -nx, -ny, -nz, delta[p], arm, 0.0,
+                ux - vel[s, 0], uy - vel[s, 1], uz - vel[s, 2],
+                angvel[s, 0], angvel[s, 1], angvel[s, 2], wfx, wfy, wfz,
+                k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s, hist_r, p, with_rolling)
+            fx = w * (fn * nx + fsx)
+            fy = w * (fn * ny + fsy)
+            fz = w * (fn * nz + fsz)
+            out_sphere_f[s, 0] += fx
+            out_sphere_f[s, 1] += fy
+            out_sphere_f[s, 2] += fz
+            # torque about the centre: (x_P − x_C) × F + M_r, x_P − x_C = −arm·n (eq. 13)
+            out_sphere_t[s, 0] += w * (-arm * (ny * fsz - nz * fsy) + mrx)
+            out_sphere_t[s, 1] += w * (-arm * (nz * fsx - nx * fsz) + mry)
+            out_sphere_t[s, 2] += w * (-arm * (nx * fsy - ny * fsx) + mrz)
+            out_ff[p, 0] = -fx
+            out_ff[p, 1] = -fy
+            out_ff[p, 2] = -fz
+            out_fm[p, 0] = -w * mrx
+            out_fm[p, 1] = -w * mry
+            out_fm[p, 2] = -w * mrz
+    return n_act
+
+
+@njit(cache=True, inline="always")
+def _add_node(i, fx, fy, fz, n_loc, quads, node_ids, out):
+    """Add a force to local node i; a centre node's share goes ¼ to each quad node (§3.3)."""
+    if i < n_loc:
+        k = node_ids[i]
+        out[k, 0] += fx
+        out[k, 1] += fy
+        out[k, 2] += fz
+    else:
+        q = i - n_loc
+        for m in range(4):
+            k = node_ids[quads[q, m]]
+            out[k, 0] += 0.25 * fx
+            out[k, 1] += 0.25 * fy
+            out[k, 2] += 0.25 * fz
+
+
+@njit(cache=True)
+def scatter_nodes(n_c, cand_facet, tri, quads, node_ids, x, shp, weight, ff, fm, out_node_f):
+    """Distribute contact forces to FE nodes, ``F_i = N_i f`` (eq. 54).
+
+    A rolling moment ``M`` on the facet becomes the nodal couple ``F_i = ω × r_i`` with
+    ``r_i`` the node positions about their centroid and ``ω = J⁻¹ M``,
+    ``J = Σ (|r_i|² I − r_i r_iᵀ)``: zero net force, moment exactly ``M``.
+
+    Parameters
+    ----------
+    n_c : int; cand_facet : int64 (n_c,); tri : int64 (n_f, 3)
+    quads : int64 (n_q, 4); node_ids : int64 (n_loc,)
+    x : float64 (n_ext, 3); shp : float64 (n_c, 3); weight : float64 (n_c,)
+    ff, fm : float64 (n_c, 3), N and N·m
+    out_node_f : float64 (n_fe, 3)
+        FE external force accumulator (N).
+    """
+    n_loc = node_ids.shape[0]
+    for p in range(n_c):
+        if weight[p] == 0.0:
+            continue
+        f = cand_facet[p]
+        for k in range(3):
+            _add_node(tri[f, k], shp[p, k] * ff[p, 0], shp[p, k] * ff[p, 1],
+                      shp[p, k] * ff[p, 2], n_loc, quads, node_ids, out_node_f)
+        mx = fm[p, 0]
+        my = fm[p, 1]
+        mz = fm[p, 2]
+        if mx == 0.0 and my == 0.0 and mz == 0.0:
+            continue
+        gx = (x[tri[f, 0], 0] + x[tri[f, 1], 0] + x[tri[f, 2], 0]) / 3.0
+        gy = (x[tri[f, 0], 1] + x[tri[f, 1], 1] + x[tri[f, 2], 1]) / 3.0
+        gz = (x[tri[f, 0], 2] + x[tri[f, 1], 2] + x[tri[f, 2], 2]) / 3.0
+        j00 = j11 = j22 = j01 = j02 = j12 = 0.0
+        for k in range(3):
+            rx = x[tri[f, k], 0] - gx
+            ry = x[tri[f, k], 1] - gy
+            rz = x[tri[f, k], 2] - gz
+            j00 += ry * ry + rz * rz
+            j11 += rx * rx + rz * rz
+            j22 += rx * rx + ry * ry
+            j01 -= rx * ry
+            j02 -= rx * rz
+            j12 -= ry * rz
+        det = (j00 * (j11 * j22 - j12 * j12) - j01 * (j01 * j22 - j12 * j02)
+               + j02 * (j01 * j12 - j11 * j02))
+        wx = ((j11 * j22 - j12 * j12) * mx + (j02 * j12 - j01 * j22) * my
+              + (j01 * j12 - j02 * j11) * mz) / det
+        wy = ((j02 * j12 - j01 * j22) * mx + (j00 * j22 - j02 * j02) * my
+              + (j01 * j02 - j00 * j12) * mz) / det
+        wz = ((j01 * j12 - j02 * j11) * mx + (j01 * j02 - j00 * j12) * my
+              + (j00 * j11 - j01 * j01) * mz) / det
+        for k in range(3):
+            rx = x[tri[f, k], 0] - gx
+            ry = x[tri[f, k], 1] - gy
+            rz = x[tri[f, k], 2] - gz
+            _add_node(tri[f, k], wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx,
+                      n_loc, quads, node_ids, out_node_f)

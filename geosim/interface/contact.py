@@ -1,0 +1,251 @@
+"""Public sphere–facet contact: candidate lists with history, and the force call per step.
+
+The coupled loop calls :func:`interface_forces` once per time step, after the FE nodes and
+spheres have their positions ``x^n`` and velocities ``v^{n−1/2}``; it adds the contact forces
+into the caller's sphere force/torque buffers and the FE external force buffer. Everything
+the interface keeps between steps (candidate lists, shear/rolling history, work rows) lives
+in one :class:`Interface` object.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from geosim.errors import ConfigError, StabilityError
+from geosim.interface import _broad_kernels as BK
+from geosim.interface import _kernels as K
+from geosim.interface.broadphase import build_candidates
+from geosim.interface.facets import Facets
+
+FLOAT = np.float64
+
+
+class ContactMaterials(Protocol):
+    """What the interface reads of :class:`geosim.dem.state.Materials` (arrays (n_mat,))."""
+
+    young: np.ndarray
+    stiffness_ratio: np.ndarray
+    tan_friction: np.ndarray
+    rolling_stiffness: np.ndarray
+    rolling_plastic: np.ndarray
+
+
+class Interface:
+    """Sphere–facet contacts of one facet set.
+
+    Parameters
+    ----------
+    facets : Facets
+    skin : float, m
+        Verlet skin of the candidate list (> 0).
+    with_rolling : bool
+        Evaluate rolling resistance (eqs. 8–12) and keep its history.
+    tol_dup : float
+        Contact points of one sphere closer than ``tol_dup·R`` count as one contact split
+        ``n_d`` ways (eq. 55).
+
+    Attributes
+    ----------
+    seg_start : (n_s + 1,) int64; cand_facet : (n_c,) int64
+        Candidate facets per sphere.
+    hist_s, hist_r : (n_c, 3) float64
+        Shear force (N) and rolling moment (N·m) on the sphere per candidate pair.
+    weight : (n_c,) float64
+        ``1/n_d`` of each acting contact at the last call, 0 otherwise.
+    kind, fid, cpt, cnr, delta, shp : per-candidate geometry of the last call
+        Feature (1 surface, 2 edge, 3 vertex), feature id, contact point (m), unit normal
+        facet→sphere, overlap (m), shape functions ``N_0, N_1, N_2`` of the contact point.
+    n_contacts, n_builds : int
+    """
+
+    def __init__(self, facets: Facets, skin: float, with_rolling: bool = False,
+                 tol_dup: float = 1e-6):
+        if not skin > 0:
+            raise ConfigError("must be > 0", "interface.skin", skin)
+        if not 0 < tol_dup < 1:
+            raise ConfigError("must be in (0, 1)", "interface.tol_dup", tol_dup)
+        self.facets = facets
+        self.skin = float(skin)
+        self.with_rolling = bool(with_rolling)
+        self.tol_dup = float(tol_dup)
+        self.n_builds = 0
+        self.n_contacts = 0
+        self._pos_ref = np.zeros((0, 3))
+        self._x_ref = np.zeros((0, 3))
+        self._sphere_active_ref = np.zeros(0, bool)
+        self._facet_active_ref = np.zeros(0, bool)
+        self._alloc(np.zeros(1, np.int64), np.zeros(0, np.int64))
+
+    def _alloc(self, seg_start: np.ndarray, cand: np.ndarray) -> None:
+        n_c = cand.shape[0]
+        self.seg_start, self.cand_facet = seg_start, cand
+        self.hist_s = np.zeros((n_c, 3))
+        self.hist_r = np.zeros((n_c if self.with_rolling else 1, 3))
+        self.hist_on = np.zeros(n_c, np.int8)
+        self.kind = np.zeros(n_c, np.int8)
+        self.fid = np.zeros(n_c, np.int64)
+        self.cpt = np.zeros((n_c, 3))
+        self.cnr = np.zeros((n_c, 3))
+        self.delta = np.zeros(n_c)
+        self.shp = np.zeros((n_c, 3))
+        self.weight = np.zeros(n_c)
+        self.ff = np.zeros((n_c, 3))
+        self.fm = np.zeros((n_c, 3))
+
+    # ------------------------------------------------------------------ candidate list
+    def invalidate(self) -> None:
+        """Force a rebuild at the next call (spheres added, removed or reordered)."""
+        self._pos_ref = np.zeros((0, 3))
+
+    def needs_rebuild(self, pos: np.ndarray, sphere_active: np.ndarray) -> bool:
+        """True when ``max sphere displacement + max node displacement > skin``, or when the
+        spheres or the facet activation changed since the last build."""
+        fac = self.facets
+        if (self._pos_ref.shape != pos.shape or self._x_ref.shape != fac.x.shape
+                or not np.array_equal(self._sphere_active_ref, sphere_active)
+                or not np.array_equal(self._facet_active_ref, fac.active)):
+            return True
+        ds = BK.max_displacement_sq(pos, self._pos_ref, sphere_active)
+        dn = BK.max_displacement_sq(fac.x, self._x_ref, np.zeros(0, bool))
+        return not np.sqrt(ds) + np.sqrt(dn) <= self.skin
+
+    def build(self, pos: np.ndarray, radius: np.ndarray, sphere_active: np.ndarray) -> None:
+        """Rebuild the candidate list; pairs that persist keep their history."""
+        fac = self.facets
+        seg, cand = build_candidates(fac.tri, fac.x, fac.active, pos, radius, sphere_active,
+                                     self.skin)
+        old = (self.seg_start, self.cand_facet, self.hist_s, self.hist_r, self.hist_on)
+        self._alloc(seg, cand)
+        if old[1].shape[0] and old[0].shape[0] == seg.shape[0]:
+            BK.carry_history(old[0], old[1], old[2], old[3], old[4], seg, cand, self.hist_s,
+                             self.hist_r, self.hist_on, self.with_rolling)
+        self._pos_ref = pos.copy()
+        self._x_ref = fac.x.copy()
+        self._sphere_active_ref = sphere_active.copy()
+        self._facet_active_ref = fac.active.copy()
+        self.n_builds += 1
+
+    def permute_spheres(self, perm: np.ndarray) -> None:
+        """Follow a reordering of the sphere arrays, ``new[k] = old[perm[k]]``.
+
+        The candidate rows are regrouped by the new sphere order with their history, and the
+        list is rebuilt at the next call (history carried over).
+        """
+        perm = np.asarray(perm, np.int64)
+        counts = np.diff(self.seg_start)[perm]
+        rows = np.concatenate([np.arange(self.seg_start[k], self.seg_start[k + 1])
+                               for k in perm]) if perm.size else np.zeros(0, np.int64)
+        seg = np.zeros(perm.shape[0] + 1, np.int64)
+        np.cumsum(counts, out=seg[1:])
+        hs, hr, on, cand = self.hist_s[rows], self.hist_r, self.hist_on[rows], self.cand_facet[rows]
+        if self.with_rolling:
+            hr = self.hist_r[rows]
+        self._alloc(seg, cand.copy())
+        self.hist_s[:], self.hist_on[:] = hs, on
+        if self.with_rolling:
+            self.hist_r[:] = hr
+        self.invalidate()
+
+    # ------------------------------------------------------------------ forces
+    def forces(self, pos, vel, angvel, radius, material, sphere_active,
+               materials: ContactMaterials, dt: float, out_sphere_f: np.ndarray,
+               out_sphere_t: np.ndarray, out_node_f: np.ndarray) -> int:
+        """Contact forces for the current facet state (call :meth:`Facets.update` first).
+
+        See :func:`interface_forces` for the parameters. Returns the number of acting
+        contacts.
+        """
+        if self.needs_rebuild(pos, sphere_active):
+            self.build(pos, radius, sphere_active)
+        fac = self.facets
+        n = K.contact_forces(
+            self.seg_start, self.cand_facet, fac.tri, fac.facet_edge, fac.material, fac.active,
+            fac.edge_valence, fac.node_valence, fac.x, fac.v, fac.normal,
+            pos, vel, angvel, radius, material, sphere_active,
+            materials.young, materials.stiffness_ratio, materials.tan_friction,
+            materials.rolling_stiffness, materials.rolling_plastic, self.with_rolling,
+            float(dt), self.tol_dup, self.hist_s, self.hist_r, self.hist_on, self.kind,
+            self.fid, self.cpt, self.cnr, self.delta, self.shp, self.weight, self.ff, self.fm,
+            out_sphere_f, out_sphere_t)
+        K.scatter_nodes(self.cand_facet.shape[0], self.cand_facet, fac.tri, fac.quads,
+                        fac.node_ids, fac.x, self.shp, self.weight, self.ff, self.fm,
+                        out_node_f)
+        self.n_contacts = int(n)
+        return self.n_contacts
+
+
+def interface_forces(interface: Interface, fe_x: np.ndarray, fe_v: np.ndarray,
+                     pos: np.ndarray, vel: np.ndarray, angvel: np.ndarray,
+                     radius: np.ndarray, material: np.ndarray, sphere_active: np.ndarray,
+                     materials: ContactMaterials, dt: float, out_sphere_f: np.ndarray,
+                     out_sphere_t: np.ndarray, out_node_f: np.ndarray) -> int:
+    """Add all sphere–facet contact forces of one time step (paper §3, eqs. 29–55).
+
+    Parameters
+    ----------
+    interface : Interface
+    fe_x, fe_v : (n_fe, 3) float64, m and m/s
+        FE nodal positions at step n and velocities (at n − 1/2).
+    pos, vel, angvel : (n_s, 3) float64, m, m/s, rad/s
+        Sphere centres, velocities and angular velocities.
+    radius : (n_s,) float64, m; material : (n_s,) int32; sphere_active : (n_s,) bool
+    materials : ContactMaterials
+        Contact material arrays shared with the DE side; facets use the row
+        ``facets.material`` (the Table III 'Interface' row). The facet side's stiffness is
+        ``2·E_interface·R`` with the sphere's radius R, in series with ``2·E_sphere·R``
+        (see ``docs/interface.md``).
+    dt : float, s
+    out_sphere_f, out_sphere_t : (n_s, 3) float64
+        Sphere force (N) and torque (N·m) accumulators; contact forces are added.
+    out_node_f : (n_fe, 3) float64
+        FE external force accumulator (N); nodal contact forces are added.
+
+    Returns
+    -------
+    int
+        Number of acting sphere–facet contacts.
+
+    Raises
+    ------
+    StabilityError
+        If a sphere force came out non-finite.
+    """
+    interface.facets.update(fe_x, fe_v)
+    n = interface.forces(pos, vel, angvel, radius, material, sphere_active, materials, dt,
+                         out_sphere_f, out_sphere_t, out_node_f)
+    if n and not np.isfinite(interface.ff[interface.weight > 0]).all():
+        raise StabilityError("interface: non-finite sphere–facet contact force")
+    return n
+
+
+def interface_stiffness(radius: np.ndarray, material: np.ndarray,
+                        materials: ContactMaterials, facet_material: int) -> np.ndarray:
+    """Normal and shear stiffness of each sphere against the facets (N/m), shape (n_s, 2).
+
+    ``K = 2E_s R · 2E_f R / (2E_s R + 2E_f R)`` (eq. 6 with the facet as a body of the
+    sphere's radius), the same as :func:`geosim.dem.law.pair_parameters`.
+    """
+    r = np.asarray(radius, FLOAT)
+    m = np.asarray(material, np.int64)
+    ks = 2 * materials.young[m] * r
+    kf = 2 * materials.young[facet_material] * r
+    kn = ks * kf / (ks + kf)
+    ss = materials.stiffness_ratio[m] * ks
+    sf = materials.stiffness_ratio[facet_material] * kf
+    return np.column_stack([kn, ss * sf / (ss + sf)])
+
+
+def interface_time_step(mass: np.ndarray, radius: np.ndarray, material: np.ndarray,
+                        materials: ContactMaterials, facet_material: int,
+                        n_contacts: int = 1) -> float:
+    """Critical step of the spheres on the facets, eq. 19 with the bound of eq. 21.
+
+    ``Δt ≤ 2/√λ``, ``λ ≤ n_c · max(K_n, K_s)/m`` with the interface stiffness of
+    :func:`interface_stiffness`; ``n_contacts`` is the number of facet contacts a sphere may
+    have at once (1 for the paper's bound). The coupled step is the minimum of this, the
+    sphere–sphere bound and the FE bound (eq. 20), times a safety factor.
+    """
+    k = interface_stiffness(radius, material, materials, facet_material).max(axis=1)
+    return float(np.min(2.0 * np.sqrt(np.asarray(mass) / (n_contacts * k))))
