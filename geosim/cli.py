@@ -167,5 +167,39 @@ def run(scene: str | None, output: str | None, quiet: bool, overrides: tuple[str
 run.help += "\n\n" + SCENE_HELP
 
 
+@main.command()
+@click.option("--quick", is_flag=True,
+              help="Coarse resolutions only (a few minutes); the full run is what docs/ shows.")
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False), default="verify",
+              show_default=True, help="Folder for verify.json, verify.md and verify.png.")
+@click.option("--case", "cases", multiple=True, metavar="NAME",
+              help="Run only this case (repeatable): fem_beam, fem_mohr_coulomb_triaxial, ...")
+def verify(quick: bool, output: str, cases: tuple[str, ...]) -> None:
+    """Run every verification case at several resolutions against its reference.
+
+    Each record holds the case, its resolution, the inputs needed to recompute the
+    reference, the computed and reference values, the relative error, the steps and the
+    wall time. Exits with status 1 if a case misses the tolerance of the issue that
+    defined it.
+    """
+    from pathlib import Path
+
+    from geosim.errors import ConfigError
+    from geosim.verify.cases import REGISTRY
+    from geosim.verify.run import run_cases, write_report
+
+    unknown = [c for c in cases if c not in REGISTRY]
+    if unknown:
+        raise ConfigError(f"unknown case (known: {', '.join(REGISTRY)})", "--case", unknown[0])
+    click.echo(f"verification ({'quick' if quick else 'full'}):")
+    records = run_cases(quick=quick, only=list(cases) or None, say=click.echo)
+    paths = write_report(records, Path(output), quick)
+    failed = [r for r in records if r["passed"] is False]
+    click.echo(f"wrote {', '.join(str(p) for p in paths.values())}")
+    click.echo(f"{len(records) - len(failed)} passed, {len(failed)} failed")
+    if failed:
+        sys.exit(1)
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -1,0 +1,117 @@
+"""``geosim verify``: every verification case at several resolutions, with time and error.
+
+Writes ``verify.json`` (one record per case and resolution), ``verify.md`` (a table) and
+``verify.png`` (wall time against |relative error|, one line per case).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from geosim import __version__
+from geosim.verify.cases import REGISTRY, passes
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if hasattr(x, "tolist"):
+        return x.tolist()
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    if isinstance(x, (str, int, float, bool)) or x is None:
+        return x
+    return str(x)
+
+
+def run_cases(quick: bool = True, only: list[str] | None = None,
+              say: Callable[[str], None] = print) -> list[dict]:
+    """Run the registered cases; return one record per case and resolution."""
+    records = []
+    for name, case in REGISTRY.items():
+        if only and name not in only:
+            continue
+        for res in case.quick if quick else case.full:
+            t0 = time.perf_counter()
+            try:
+                out = case.run(res)
+                error = float(out["error"])
+                rec = {
+                    "case": name, "resolution": res, "inputs": out.get("inputs", {}),
+                    "computed": out["value"], "reference": out["reference"],
+                    "relative_error": error, "steps": out.get("steps"),
+                    "elements": out.get("elements"),
+                    "wall_time_s": float(out.get("wall", time.perf_counter() - t0)),
+                    "passed": passes(case, res, error), "tolerance": case.tolerance,
+                    "reference_source": case.reference,
+                }
+            except Exception as exc:  # a failing case is recorded, the others still run
+                rec = {"case": name, "resolution": res, "error": f"{type(exc).__name__}: {exc}",
+                       "passed": False, "tolerance": case.tolerance,
+                       "wall_time_s": time.perf_counter() - t0}
+            records.append(_jsonable(rec))
+            status = {True: "ok", False: "FAIL", None: "-"}[rec["passed"]]
+            err = rec.get("relative_error")
+            say(f"  {name} {res}: "
+                + (f"error {err:+.3e}" if err is not None else rec.get("error", ""))
+                + f", {rec['wall_time_s']:.2f} s [{status}]")
+    return records
+
+
+def write_report(records: list[dict], out: Path, quick: bool) -> dict[str, Path]:
+    """verify.json, verify.md and verify.png in ``out`` (each written atomically)."""
+    from geosim.mesh.io import atomic_path
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"json": out / "verify.json", "md": out / "verify.md", "png": out / "verify.png"}
+    doc = {"geosim_version": __version__, "quick": quick, "records": records}
+    with atomic_path(paths["json"]) as tmp:
+        tmp.write_text(json.dumps(doc, indent=2) + "\n")
+    lines = ["| case | resolution | computed | reference | rel. error | steps | wall (s) | pass |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in records:
+        if "relative_error" not in r:
+            lines.append(f"| {r['case']} | {r['resolution']} | — | — | {r['error']} | — | "
+                         f"{r['wall_time_s']:.2f} | FAIL |")
+            continue
+        mark = {True: "yes", False: "**no**", None: ""}[r["passed"]]
+        lines.append(f"| {r['case']} | {r['resolution']} | {r['computed']:.6g} | "
+                     f"{r['reference']:.6g} | {r['relative_error']:+.2e} | {r['steps']} | "
+                     f"{r['wall_time_s']:.2f} | {mark} |")
+    with atomic_path(paths["md"]) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
+    _plot(records, paths["png"])
+    return paths
+
+
+def _plot(records: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from geosim.mesh.io import atomic_path
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    cases = sorted({r["case"] for r in records if "relative_error" in r})
+    for name in cases:
+        rs = [r for r in records if r["case"] == name and "relative_error" in r]
+        t = [max(r["wall_time_s"], 1e-4) for r in rs]
+        e = [max(abs(r["relative_error"]), 1e-16) for r in rs]
+        ax.loglog(t, e, "o-", label=name)
+    ax.set_xlabel("wall time (s)")
+    ax.set_ylabel("|relative error|")
+    ax.set_title("geosim verification: error against cost")
+    ax.grid(True, which="both", alpha=0.3)
+    if cases:
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
