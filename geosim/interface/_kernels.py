@@ -99,7 +99,12 @@ def _geometry(p, f, cx, cy, cz, r, tri, facet_edge, x, nrm, kind, fid, cpt, cnr,
         k = SURFACE
         fid[p] = f
     else:
-        k, loc, n0, n1, n2 = closest_feature(x, a, b, c, cx, cy, cz)
+        # nearest edge or vertex to the smoothed projection point, which lies in the
+        # facet's plane (the intended eqs. 43 and 46, see docs/interface.md)
+        qx = n0 * x[a, 0] + n1 * x[b, 0] + n2 * x[c, 0]
+        qy = n0 * x[a, 1] + n1 * x[b, 1] + n2 * x[c, 1]
+        qz = n0 * x[a, 2] + n1 * x[b, 2] + n2 * x[c, 2]
+        k, loc, n0, n1, n2 = closest_feature(x, a, b, c, qx, qy, qz)
         if k == EDGE:
             fid[p] = facet_edge[f, loc]
         elif k == VERTEX:
@@ -129,7 +134,7 @@ def _geometry(p, f, cx, cy, cz, r, tri, facet_edge, x, nrm, kind, fid, cpt, cnr,
         nz = mz / s
         dist = dx * nx + dy * ny + dz * nz  # eq. 41: (x_C − x_P)·n_P
     elif k == SURFACE:
-        # smoothed projection outside but the nearest point inside (curved normals)
+        # only by rounding: a projection just outside the tolerance, on the boundary
         nx, ny, nz, _ = facet_normal(x, a, b, c)
         dist = dx * nx + dy * ny + dz * nz
     else:
