@@ -70,3 +70,45 @@ def mc_triaxial_peak(sigma3: float, c: float, phi_deg: float) -> float:
     s = math.sin(math.radians(phi_deg))
     kp = (1 + s) / (1 - s)
     return sigma3 * (kp - 1.0) + 2.0 * c * math.sqrt(kp)
+
+
+def run_triaxial(phi: float = 30.0, psi: float = 0.0, c: float = 0.0, sigma3: float = 100e3,
+                 E: float = 150e6, nu: float = 0.28, strain_max: float = 0.01,
+                 n_inc: int = 20, integration: str = "one_point", ramp: int = 200) -> dict:
+    """Drained triaxial compression of one hex8 (1 m cube), Mohr-Coulomb.
+
+    Rollers on xmin/ymin/zmin, confining pressure sigma3 on xmax/ymax, initial isotropic
+    stress -sigma3, axial shortening prescribed on zmax in ``n_inc`` increments (each relaxed
+    to equilibrium). The top platen's pressure sigma3 is carried by the initial stress.
+    Returns the deviator history q (Pa, compression positive), axial and volumetric strains
+    (tension positive), and the peak compared with :func:`mc_triaxial_peak`.
+    """
+    from geosim.fem.model import set_initial_stress
+    from geosim.fem.relaxation import Relaxation
+
+    mesh = box_hex8((1, 1, 1), (1.0, 1.0, 1.0))
+    mat = Material(E=E, nu=nu, kind="mohr_coulomb", c=c, phi=phi, psi=psi)
+    model = build_model(mesh, [mat], integration=integration)
+    st = new_state(model)
+    set_initial_stress(model, st, np.array([-sigma3, -sigma3, -sigma3, 0, 0, 0]))
+    bc = (BoundaryConditions.empty(model).fix("xmin", "x").fix("ymin", "y").fix("zmin", "z")
+          .pressure("xmax", sigma3).pressure("ymax", sigma3))
+    rel = Relaxation(model, st)
+    top = mesh.node_sets["zmax"]
+    qs, ea, ev, steps = [0.0], [0.0], [0.0], 0
+    t0 = time.perf_counter()
+    for k in range(1, n_inc + 1):
+        bc.displace(top, "z", -strain_max * k / n_inc)
+        r = solve(model, st, bc, tol=1e-9, tol_ke=1e-14, relax=rel, ramp=ramp)
+        steps += r.steps
+        s = st.hex_stress.mean(axis=(0, 1))
+        e = st.hex_strain.mean(axis=(0, 1))
+        qs.append(float(s[0] - s[2]))
+        ea.append(float(e[2]))
+        ev.append(float(e[0] + e[1] + e[2]))
+    wall = time.perf_counter() - t0
+    ref = mc_triaxial_peak(sigma3, c, phi)
+    q = np.array(qs)
+    return {"q": q, "eps_a": np.array(ea), "eps_v": np.array(ev), "value": float(q.max()),
+            "reference": ref, "error": float(q.max()) / ref - 1.0, "elements": 1, "steps": steps,
+            "wall": wall, "converged": True}

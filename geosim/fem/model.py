@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from geosim.errors import ConfigError, MeshError
@@ -21,6 +22,9 @@ from geosim.fem.materials import Material, MaterialTable
 from geosim.mesh.arrays import Mesh
 
 INTEGRATIONS = ("one_point", "full")
+# Below this many elements the kernels run on one thread: waking the thread pool costs more
+# than the work, and on a loaded machine a descheduled worker stalls every step.
+PARALLEL_MIN_ELEMENTS = 4000
 
 
 @dataclass
@@ -377,6 +381,19 @@ def internal_forces(model: FEModel, state: FEState, out_f: np.ndarray,
     out_f : (n_nodes, 3) float64, N, overwritten
     out_m : (n_rot, 3) float64, N m, overwritten (required when the model has shells)
     """
+    n_threads = numba.get_num_threads()
+    small = model.hex.n + model.shell.n < PARALLEL_MIN_ELEMENTS
+    if small and n_threads > 1:
+        numba.set_num_threads(1)
+    try:
+        _internal_forces(model, state, out_f, out_m)
+    finally:
+        if small and n_threads > 1:
+            numba.set_num_threads(n_threads)
+
+
+def _internal_forces(model: FEModel, state: FEState, out_f: np.ndarray,
+                     out_m: np.ndarray | None) -> None:
     h, s, mats, sc = model.hex, model.shell, model.materials, state.scratch
     if h.n:
         if model.integration == "one_point":

@@ -203,7 +203,7 @@ class Relaxation:
 
 def solve(model: FEModel, state: FEState, bc: BoundaryConditions, tol: float = 1e-5,
           tol_ke: float = 1e-6, max_steps: int = 200_000, relax: Relaxation | None = None,
-          min_steps: int = 10, **kwargs) -> RelaxationResult:
+          min_steps: int = 10, ramp: int = 0, **kwargs) -> RelaxationResult:
     """Relax to static equilibrium: loop :meth:`Relaxation.step` until converged.
 
     Converged when the out-of-balance force ratio ||P - F||/max(||P||, ||R||) < ``tol``
@@ -215,17 +215,36 @@ def solve(model: FEModel, state: FEState, bc: BoundaryConditions, tol: float = 1
     relax : Relaxation, optional
         Reuse masses and damping state (e.g. between load increments); else built from
         ``kwargs`` (``mass``, ``dt``, ``damping``).
+    ramp : int
+        Move prescribed displacements from their current values to their targets
+        linearly over this many steps (0: in one step). Path-dependent (plastic) problems
+        need it: a sudden jump is a dynamic load whose transient can yield the material
+        along a path the quasi-static problem never takes.
     """
     rel = relax if relax is not None else Relaxation(model, state, **kwargs)
     rel.ke_peak = 0.0
+    bc_run = bc
+    if ramp > 0 and bc.fixed.any():
+        start = np.where(bc.fixed, state.u, 0.0)
+        rstart = np.where(bc.rot_fixed, state.rot, 0.0)
+        bc_run = BoundaryConditions(model, bc.fixed, start.copy(), bc.f_ext, bc.rot_fixed,
+                                    rstart.copy(), bc.m_ext)
     t0 = time.perf_counter()
     info = StepInfo(math.inf, math.inf, rel.c)
     k = 0
     ke_ratio = math.inf
     for k in range(1, max_steps + 1):
-        info = rel.step(bc)
+        if bc_run is not bc:
+            if k <= ramp:
+                w = k / ramp
+                np.add(start, w * (bc.u_presc - start), out=bc_run.u_presc)
+                np.add(rstart, w * (bc.rot_presc - rstart), out=bc_run.rot_presc)
+            elif k == ramp + 1:
+                bc_run.u_presc[:] = bc.u_presc
+                bc_run.rot_presc[:] = bc.rot_presc
+        info = rel.step(bc_run)
         ke_ratio = info.kinetic_energy / rel.ke_peak if rel.ke_peak > 0 else 0.0
-        if k >= min_steps and info.force_ratio < tol and ke_ratio < tol_ke:
+        if k >= max(min_steps, ramp + 1) and info.force_ratio < tol and ke_ratio < tol_ke:
             break
     wall = time.perf_counter() - t0
     ok = info.force_ratio < tol and ke_ratio < tol_ke
@@ -244,7 +263,8 @@ def solve_path(model: FEModel, state: FEState, bc: BoundaryConditions, factors,
     :class:`Relaxation` reused across increments). ``callback(k, result, relax, bc_k)`` is
     called after each increment.
     """
-    solve_kw = {k: kwargs.pop(k) for k in ("tol", "tol_ke", "max_steps", "min_steps") if k in kwargs}
+    solve_kw = {k: kwargs.pop(k) for k in ("tol", "tol_ke", "max_steps", "min_steps", "ramp")
+                if k in kwargs}
     rel = Relaxation(model, state, **kwargs)
     bck = BoundaryConditions(model, bc.fixed, bc.u_presc.copy(), bc.f_ext.copy(),
                              bc.rot_fixed, bc.rot_presc.copy(), bc.m_ext.copy())
