@@ -102,3 +102,50 @@ def test_fast_sphere_does_not_tunnel(safety, speed, target):
         # out of contact the kinetic energy is the total: it never exceeds the impact's by
         # more than the entry-phase error of the integrator (< 3 % at 0.2 of the bound)
         assert np.max(ke) <= 1.03 * e0
+
+
+def _cylinder_facets(inward: bool, r_cyl=2.0, n_th=8, dth=np.radians(3.0)):
+    """Quads on a cylinder about the y axis (bottom at z = −r_cyl), facing the axis or away."""
+    from geosim.interface import build_facets
+
+    th = (np.arange(n_th + 1) - n_th / 2) * dth
+    ys = np.arange(5) * 0.1
+    T, Y = np.meshgrid(th, ys, indexing="ij")
+    nodes = np.column_stack([r_cyl * np.sin(T.ravel()), Y.ravel(), -r_cyl * np.cos(T.ravel())])
+    i, j = np.meshgrid(np.arange(n_th), np.arange(4), indexing="ij")
+    a = (i * 5 + j).ravel()
+    q = np.column_stack([a, a + 5, a + 6, a + 1])  # right-hand normal points to the axis
+    fac = build_facets(q if inward else q[:, ::-1], material=1)
+    return nodes, fac
+
+
+@pytest.mark.parametrize("inward", [True, False], ids=["concave", "convex"])
+def test_curved_mesh_force_has_no_jumps(inward):
+    # A sphere moved (kinematically) along a circle across the edges of a faceted cylinder.
+    # Exact bounds: the overlap is δ0 where the sphere is over a node (on the cylinder) and
+    # δ0 ± the chord sag over a facet's middle; a duplicated contact at a concave edge
+    # would double the force, a lost one at a convex edge would drop it.
+    from geosim.interface import Interface, interface_forces
+
+    r_cyl, dth, d0 = 2.0, np.radians(3.0), 2e-3
+    nodes, fac = _cylinder_facets(inward, r_cyl, 8, dth)
+    itf = Interface(fac, skin=0.01)
+    rc = r_cyl - (R - d0) if inward else r_cyl + (R - d0)
+    sag = r_cyl * (1 - np.cos(dth / 2))
+    f = np.zeros((1, 3))
+    t = np.zeros((1, 3))
+    nf = np.zeros_like(nodes)
+    mag = []
+    for th in np.linspace(-np.radians(9.0), np.radians(9.0), 901):
+        pos = np.array([[rc * np.sin(th), 0.17, -rc * np.cos(th)]])
+        f[:] = 0
+        interface_forces(itf, nodes, 0 * nodes, pos, 0 * pos, 0 * pos, np.array([R]),
+                         np.zeros(1, np.int32), np.ones(1, bool), MATS, 1e-6, f, t, nf)
+        mag.append(np.linalg.norm(f))
+    mag = np.array(mag)
+    lo, hi = (d0, d0 + sag) if inward else (d0 - sag, d0)
+    assert np.all(mag >= K_N * lo * (1 - 1e-9)) and np.all(mag <= K_N * hi * (1 + 1e-9))
+    # Lipschitz: the largest change between neighbouring positions is that of the smooth
+    # chord distance (slope ≤ tan(dθ/2) per unit arc), never a jump
+    ds = rc * np.radians(18.0) / 900
+    assert np.max(np.abs(np.diff(mag))) <= 1.05 * K_N * np.tan(dth / 2) * ds
