@@ -13,7 +13,8 @@ shears g_xz = B1.w + mean(theta_y), g_yz = B2.w - mean(theta_x) (shear factor 5/
 Warping correction (Belytschko, Wong & Chiang 1992): nodes lie ``z_a`` off the flat
 projected element and are tied to it by rigid offsets (u_P = u - z_a theta_y,
 v_P = v + z_a theta_x). Hourglass: physical stiffness of the assumed linear strain of the
-xi*eta mode for membrane and bending, a small one for w. Drilling: a penalty spring
+xi*eta mode for membrane and bending; for w an assumed transverse shear linear across
+the element (MITC4-like on rectangles), which leaves a pure twist free. Drilling: a penalty spring
 tying theta_z to the in-plane rotation 1/2 (dv/dx - du/dy).
 """
 
@@ -206,13 +207,14 @@ def _shell_element(ul, E, nu, t, xl, b, area, gam, half, zg, wg, hg_scale, drill
         kv = a3 * E * t / (b_ * b_)
         kty = a3 * dben / (a_ * a_)
         ktx = a3 * dben / (b_ * b_)
-        kw = a3 * SHEAR_FACTOR * G * t * (1.0 / (a_ * a_) + 1.0 / (b_ * b_)) * t * t / (
-            t * t + a_ * a_ + b_ * b_)
+        ks = a3 * SHEAR_FACTOR * G * t
         qu = 0.0
         qv = 0.0
         qw = 0.0
         qtx = 0.0
         qty = 0.0
+        dtyy = 0.0
+        dtxx = 0.0
         for a in range(4):
             za = xl[a, 2]
             qu += gam[a] * (ul[a, 0] - za * ul[a, 4])
@@ -220,12 +222,19 @@ def _shell_element(ul, E, nu, t, xl, b, area, gam, half, zg, wg, hg_scale, drill
             qw += gam[a] * ul[a, 2]
             qtx += gam[a] * ul[a, 3]
             qty += gam[a] * ul[a, 4]
+            dtyy += b[1, a] * ul[a, 4]
+            dtxx += b[0, a] * ul[a, 3]
+        # assumed transverse shear linear across the element (as MITC4 on a rectangle):
+        # g_xz = g0 + eta g1, g1 = b (w_,xy + theta_y,y); g_yz = g0' + xi g2,
+        # g2 = a (w_,xy - theta_x,x), w_,xy = q_w/(a b); zero for a pure twist.
+        g1 = qw / a_ + b_ * dtyy
+        g2 = qw / b_ - a_ * dtxx
         for a in range(4):
             fl[a, 0] += ku * qu * gam[a]
             fl[a, 1] += kv * qv * gam[a]
-            fl[a, 2] += kw * qw * gam[a]
-            fl[a, 3] += ktx * qtx * gam[a]
-            fl[a, 4] += kty * qty * gam[a]
+            fl[a, 2] += ks * (g1 / a_ + g2 / b_) * gam[a]
+            fl[a, 3] += ktx * qtx * gam[a] - ks * g2 * a_ * b[0, a]
+            fl[a, 4] += kty * qty * gam[a] + ks * g1 * b_ * b[1, a]
     # drilling penalty
     if drill > 0.0:
         kd = drill * G * t * area

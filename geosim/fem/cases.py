@@ -112,3 +112,80 @@ def run_triaxial(phi: float = 30.0, psi: float = 0.0, c: float = 0.0, sigma3: fl
     return {"q": q, "eps_a": np.array(ea), "eps_v": np.array(ev), "value": float(q.max()),
             "reference": ref, "error": float(q.max()) / ref - 1.0, "elements": 1, "steps": steps,
             "wall": wall, "converged": True}
+
+
+# Simply supported plate of the paper's sect. 4.2 (Table I material); geometry chosen here.
+PLATE = {"a": 10.0, "t": 0.1, "E": 150e6, "nu": 0.2, "q": 100.0}
+
+
+def navier_plate_centre(a: float, t: float, E: float, nu: float, q: float,
+                        terms: int = 401, shear: bool = True) -> float:
+    """Centre deflection of a simply supported square plate under uniform load q (Pa).
+
+    Kirchhoff (Navier double series, Timoshenko & Woinowsky-Krieger 1959, sect. 30):
+    w = 16 q/(pi^6 D) sum_{m,n odd} sin(m pi/2) sin(n pi/2) / (m n (m^2 + n^2)^2 / a^4).
+    Thick-plate (Mindlin, hard simple support) correction by Wang's relation
+    w_M = w_K + M/(kappa G t), with the Marcus moment M = -D lap(w_K)
+    = 16 q/pi^4 sum sin sin / (m n (m^2 + n^2)/a^2), kappa = 5/6.
+    """
+    D = E * t**3 / (12.0 * (1.0 - nu**2))
+    m = np.arange(1, terms + 1, 2, dtype=float)
+    M, N = np.meshgrid(m, m, indexing="ij")
+    s = np.sin(M * np.pi / 2) * np.sin(N * np.pi / 2)
+    k2 = (M**2 + N**2) / a**2
+    w = 16.0 * q / (np.pi**6 * D) * np.sum(s / (M * N * k2**2))
+    if shear:
+        marcus = 16.0 * q / np.pi**4 * np.sum(s / (M * N * k2))
+        w += marcus / (5.0 / 6.0 * E / (2.0 * (1.0 + nu)) * t)
+    return float(w)
+
+
+def navier_plate_moment(x: float, y: float, a: float, t: float, E: float, nu: float, q: float,
+                        terms: int = 401) -> tuple[float, float]:
+    """Bending moments (M_x, M_y) per unit length (sagging positive) of the Navier solution.
+
+    M_x = D sum W_mn pi^2 (m^2 + nu n^2)/a^2 sin(m pi x/a) sin(n pi y/a), W_mn the Navier
+    coefficients (Kirchhoff), M_y likewise with m and n swapped in the bracket.
+    """
+    D = E * t**3 / (12.0 * (1.0 - nu**2))
+    m = np.arange(1, terms + 1, 2, dtype=float)
+    M, N = np.meshgrid(m, m, indexing="ij")
+    W = 16.0 * q / (np.pi**6 * D * M * N * ((M**2 + N**2) / a**2) ** 2)
+    s = np.sin(M * np.pi * x / a) * np.sin(N * np.pi * y / a)
+    mx = D * np.sum(W * np.pi**2 * (M**2 + nu * N**2) / a**2 * s)
+    my = D * np.sum(W * np.pi**2 * (N**2 + nu * M**2) / a**2 * s)
+    return float(mx), float(my)
+
+
+def run_plate(n: int = 10, tol: float = 1e-7, damping="adaptive", t: float | None = None) -> dict:
+    """Simply supported square plate of n x n Belytschko-Tsay shells under uniform load.
+
+    Hard simple support: w = 0 and the rotation about the edge normal fixed (theta_x on
+    x = 0, a; theta_y on y = 0, a); in-plane translations fixed on the boundary (the
+    membrane is uncoupled in a flat plate). Load: q on the shell area as nodal forces.
+    """
+    from geosim.mesh.structured import rect_quad4
+
+    p = dict(PLATE)
+    if t is not None:
+        p["t"] = t
+    a = p["a"]
+    mesh = rect_quad4((n, n), (a, a))
+    model = build_model(mesh, [Material(E=p["E"], nu=p["nu"], rho=2600.0)], shell_thickness=p["t"])
+    st = new_state(model)
+    bc = BoundaryConditions.empty(model)
+    bc.fix("boundary", "xyz")
+    bc.fix_rotation("xmin", "x").fix_rotation("xmax", "x")
+    bc.fix_rotation("ymin", "y").fix_rotation("ymax", "y")
+    # uniform load: consistent nodal forces q A/4 per element node
+    area = model.shell.area
+    np.add.at(bc.f_ext[:, 2], mesh.quad4, -p["q"] * np.repeat(area[:, None] / 4.0, 4, 1))
+    t0 = time.perf_counter()
+    res = solve(model, st, bc, tol=tol, tol_ke=1e-12, damping=damping)
+    wall = time.perf_counter() - t0
+    d = np.abs(mesh.nodes[:, :2] - a / 2).max(axis=1)
+    c = np.flatnonzero(d <= d.min() + 1e-9 * a)  # the centre node, or the centre element's 4
+    w = -float(st.u[c, 2].mean())
+    ref = navier_plate_centre(a, p["t"], p["E"], p["nu"], p["q"])
+    return {"value": w, "reference": ref, "error": w / ref - 1.0, "elements": model.shell.n,
+            "steps": res.steps, "wall": wall, "result": res, "state": st, "model": model}
