@@ -6,14 +6,16 @@ Public API
     Facets from FE quads (four triangles around a centre node, eq. 29) and triangles.
 :class:`~geosim.interface.contact.Interface`, :func:`~geosim.interface.contact.interface_forces`
     Candidate lists with contact history, and the force call of one time step.
-:func:`~geosim.interface.contact.interface_time_step`
-    The sphere-side critical step with the interface stiffness (eqs. 19, 21).
+:func:`~geosim.interface.contact.interface_time_step`, :func:`~geosim.interface.contact.contact_rates`
+    The sphere-side critical step with the interface stiffness (eqs. 19, 21), and the
+    Gerschgorin row sums the acting contacts add to spheres and FE nodes (eq. 20).
 
 Method and conventions: ``docs/interface.md``.
 """
 
 from geosim.interface.contact import (
     Interface,
+    contact_rates,
     interface_forces,
     interface_stiffness,
     interface_time_step,
@@ -24,6 +26,7 @@ __all__ = [
     "Facets",
     "Interface",
     "build_facets",
+    "contact_rates",
     "facets_from_mesh",
     "interface_forces",
     "interface_stiffness",

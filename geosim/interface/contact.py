@@ -176,6 +176,46 @@ class Interface:
         return self.n_contacts
 
 
+def contact_rates(interface: Interface, radius: np.ndarray, mass: np.ndarray,
+                  material: np.ndarray, materials: ContactMaterials, n_fe_nodes: int
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Gerschgorin row sums of the acting sphere–facet springs (eqs. 20–21).
+
+    A contact of stiffness ``K = max(K_n, K_s)`` and weight ``w = 1/n_d`` couples the sphere
+    to the facet nodes with weights ``N_i`` (centre-node share ¼ to each quad node). Its
+    rows give the sphere ``2·w·K`` and node i ``2·w·K·N_i`` (``Σ N_j = 1``).
+
+    Returns
+    -------
+    sphere_rate : (n_s,) float64, 1/s²
+        ``Σ 2 w K / m``: add to the sphere's DE rate; ``Δt ≤ 2/√λ``.
+    node_stiffness : (n_fe_nodes,) float64, N/m
+        ``Σ 2 w K N_i``: add to the FE row sum ``Σ_j |K_ij|`` before dividing by the lumped
+        mass (eq. 20).
+    """
+    itf = interface
+    fac = itf.facets
+    rows = np.flatnonzero(itf.weight > 0)
+    n_s = itf.seg_start.shape[0] - 1
+    sphere = np.repeat(np.arange(n_s), np.diff(itf.seg_start))[rows]
+    facet = itf.cand_facet[rows]
+    k = np.zeros(rows.shape[0])
+    for mat in np.unique(fac.material[facet]):
+        sel = fac.material[facet] == mat
+        s = sphere[sel]
+        k[sel] = interface_stiffness(radius[s], material[s], materials, int(mat)).max(axis=1)
+    wk = 2.0 * itf.weight[rows] * k
+    sphere_rate = np.bincount(sphere, wk / np.asarray(mass)[sphere], minlength=n_s)
+    loc = np.zeros(fac.n_ext)
+    for j in range(3):
+        np.add.at(loc, fac.tri[facet, j], wk * itf.shp[rows, j])
+    fe = np.zeros(n_fe_nodes)
+    np.add.at(fe, fac.node_ids, loc[: fac.n_loc])
+    for j in range(4):
+        np.add.at(fe, fac.node_ids[fac.quads[:, j]], 0.25 * loc[fac.n_loc:])
+    return sphere_rate, fe
+
+
 def interface_forces(interface: Interface, fe_x: np.ndarray, fe_v: np.ndarray,
                      pos: np.ndarray, vel: np.ndarray, angvel: np.ndarray,
                      radius: np.ndarray, material: np.ndarray, sphere_active: np.ndarray,

@@ -176,3 +176,17 @@ def test_shear_history_follows_the_sphere_across_an_edge():
         fx.append(f[0])
     incr = -K_S * 0.01 * 1e-4
     np.testing.assert_allclose(np.diff(fx), incr, rtol=1e-9)
+
+
+def test_contact_rates_of_a_sphere_on_a_quad_centre():
+    from geosim.interface import contact_rates
+
+    nodes = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    fac = build_facets([[0, 1, 2, 3]], material=1)
+    _, _, _, itf = _one(nodes, fac, (0.5, 0.5, R - 0.001))
+    mass = np.array([2.0])
+    lam, k_node = contact_rates(itf, np.array([R]), mass, np.zeros(1, np.int32), MATS, 4)
+    k = max(K_N, K_S)
+    # one contact split four ways: the sphere row is 2K, each quad node gets 2K/4
+    np.testing.assert_allclose(lam, 2 * k / mass, rtol=1e-12)
+    np.testing.assert_allclose(k_node, 2 * k / 4, rtol=1e-12)
