@@ -1,0 +1,152 @@
+"""What ``geosim pack`` and ``geosim calibrate`` do, as plain functions returning a summary.
+
+The CLI wraps these in thin click commands; everything is one call from Python too.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from geosim.errors import ConfigError
+from geosim.packing.flip import Packing
+from geosim.packing.io import cached, write_packing
+from geosim.packing.relax import box_porosity, coordination, max_overlap
+from geosim.packing.sample import SampleSpec, make_sample
+from geosim.packing.zones import fill_region, region_of, zone_classes
+
+log = logging.getLogger(__name__)
+
+#: Spheres in the initial sample of each radius class.
+DEFAULT_SAMPLE_SPHERES = 2000
+
+
+def class_stress(scene, z: tuple[float, float]) -> float:
+    """Isotropic stress of a class's sample: the mean geostatic stress at its mid-depth.
+
+    ``p = ρ g |z_mid| (1 + 2 K0)/3`` with the domain soil's density and the first stage's
+    K0 (1 without an initial stage); at least 10 kPa so shallow samples stay jammed.
+    """
+    soil = scene.materials[scene.domain.material]
+    k0 = next((s.k0 for s in scene.stages if s.kind == "initial"), 1.0)
+    zmid = 0.5 * (z[0] + z[1])
+    return max(10e3, soil.density * scene.solver.gravity * abs(zmid) * (1 + 2 * k0) / 3)
+
+
+def zone_parameters(scene, sample_spheres: int = DEFAULT_SAMPLE_SPHERES,
+                    relax_steps: int = 400) -> dict:
+    """Every parameter that determines a scene's packing (the cache key is their hash)."""
+    zone = scene.de_zone
+    region = region_of(scene)
+    pp = zone.particles
+    classes = zone_classes(scene)
+    return {
+        "region": {"type": type(region).__name__, **{k: getattr(region, k) for k in
+                                                     region.__dataclass_fields__}},
+        "classes": [
+            {**SampleSpec(n_spheres=sample_spheres, radius_mean=c.radius_mean,
+                          radius_spread=c.radius_spread, porosity=zone.porosity,
+                          stress=class_stress(scene, c.z), kn=pp.kn, ks_kn=pp.ks_kn,
+                          friction=pp.friction, rolling_stiffness=pp.rolling_stiffness,
+                          rolling_plastic=pp.rolling_plastic, density=pp.density,
+                          damping=pp.damping, seed=zone.seed + 7919 * k).as_attrs(),
+             "name": c.name, "z": list(c.z), "align_z": c.align_z}
+            for k, c in enumerate(classes)
+        ],
+        "relax_steps": relax_steps,
+    }
+
+
+def build_zone(scene, sample_spheres: int = DEFAULT_SAMPLE_SPHERES,
+               relax_steps: int = 400) -> Packing:
+    """Generate, flip, trim and relax the DE zone of a tunnel scene (no cache)."""
+    t0 = time.perf_counter()
+    zone = scene.de_zone
+    if zone is None or not zone.enabled:
+        raise ConfigError("the scene has no enabled DE zone to pack", "de_zone.enabled",
+                          None if zone is None else zone.enabled)
+    params = zone_parameters(scene, sample_spheres, relax_steps)
+    classes = zone_classes(scene)
+    samples = []
+    for c in params["classes"]:
+        spec = SampleSpec(**{k: c[k] for k in SampleSpec.__dataclass_fields__})
+        samples.append(make_sample(spec))
+    t_sample = time.perf_counter() - t0
+    pp = zone.particles
+    relax_with = None if relax_steps <= 0 else dict(
+        kn=pp.kn, ks_kn=pp.ks_kn, friction=pp.friction, density=pp.density,
+        max_steps=relax_steps)
+    pk = fill_region(region_of(scene), classes, samples, relax_with)
+    t_flip = time.perf_counter() - t0 - t_sample
+    pk.attrs.update({
+        "sample_porosity": ",".join(f"{s.porosity:.5f}" for s in samples),
+        "sample_coordination": ",".join(f"{s.coordination:.4f}" for s in samples),
+        "sample_spheres": ",".join(str(s.n) for s in samples),
+        "sample_edge": ",".join(f"{s.edge:.6g}" for s in samples),
+        "time_sample_s": t_sample, "time_flip_relax_s": t_flip,
+        "max_overlap": max_overlap(pk.position, pk.radius),
+    })
+    return pk
+
+
+def _region_figures(scene, pk: Packing) -> tuple[float, float]:
+    """Porosity and coordination of the zone (core volume excluded by the exact area)."""
+    from geosim.geometry.layout import de_zone_volume
+
+    vol = de_zone_volume(scene)
+    solid = float(np.sum(4.0 / 3.0 * math.pi * pk.radius**3))
+    return 1.0 - solid / vol, coordination(pk)
+
+
+def pack_command(scene: str | Path | None, output: str | Path,
+                 overrides: tuple[str, ...] = (), cache_dir: str | Path | None = None,
+                 sample_spheres: int = DEFAULT_SAMPLE_SPHERES, relax_steps: int = 400) -> dict:
+    """``geosim pack SCENE -o packing.nc``: build (or reuse) the scene's DE packing.
+
+    Parameters
+    ----------
+    scene : path or None
+        Scene file (None: the built-in default scene).
+    output : path
+        Packing file to write (netCDF, see :mod:`geosim.packing.io`).
+    overrides : tuple of "path=value"
+    cache_dir : path, optional
+        Cache folder; default ``<output folder>/.packing-cache``.
+    sample_spheres, relax_steps : int
+
+    Returns
+    -------
+    dict
+        ``n_spheres``, ``porosity``, ``coordination``, ``time_s``, ``cache_hit``,
+        ``output``, ``per_class`` (name, spheres, sample porosity).
+    """
+    from geosim.scene.load import load_scene
+
+    t0 = time.perf_counter()
+    sc = load_scene(scene, tuple(overrides))
+    if sc.kind != "tunnel":
+        raise ConfigError("must be a tunnel scene with a de_zone to pack", "kind", sc.kind)
+    output = Path(output)
+    cache_dir = Path(cache_dir) if cache_dir is not None else output.parent / ".packing-cache"
+    params = zone_parameters(sc, sample_spheres, relax_steps)
+    pk, _, hit = cached(params, lambda: build_zone(sc, sample_spheres, relax_steps),
+                        cache_dir)
+    por, z = _region_figures(sc, pk)
+    pk.attrs.update({"porosity": por, "coordination": z, "scene": sc.name})
+    write_packing(output, pk, params)
+    names = [c["name"] for c in params["classes"]]
+    summary = {
+        "n_spheres": pk.n, "porosity": por, "coordination": z,
+        "time_s": time.perf_counter() - t0, "cache_hit": hit, "output": str(output),
+        "per_class": [{"name": nm, "spheres": int(np.count_nonzero(pk.subzone == k))}
+                      for k, nm in enumerate(names)],
+    }
+    log.info("pack: %s", summary)
+    return summary
+
+
+__all__ = ["box_porosity", "build_zone", "pack_command", "zone_parameters"]
