@@ -1,0 +1,197 @@
+"""Numba kernels that evaluate the contact law over pair lists and add into force buffers."""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from geosim.dem.law import linear_contact, pair_parameters
+
+
+@njit(cache=True, inline="always")
+def _sphere_pair(p, i, j, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
+                 hist_s, hist_r, with_rolling, dt, out_force, out_torque):
+    """Geometry (eq. 5), law (eqs. 4–12) and scatter (eq. 13) of one sphere pair."""
+    dx = pos[j, 0] - pos[i, 0]
+    dy = pos[j, 1] - pos[i, 1]
+    dz = pos[j, 2] - pos[i, 2]
+    r_i = radius[i]
+    r_j = radius[j]
+    d2 = dx * dx + dy * dy + dz * dz
+    rs = r_i + r_j
+    if d2 >= rs * rs or d2 == 0.0:
+        hist_s[p, 0] = 0.0
+        hist_s[p, 1] = 0.0
+        hist_s[p, 2] = 0.0
+        if with_rolling:
+            hist_r[p, 0] = 0.0
+            hist_r[p, 1] = 0.0
+            hist_r[p, 2] = 0.0
+        return
+    d = math.sqrt(d2)
+    inv = 1.0 / d
+    nx = dx * inv
+    ny = dy * inv
+    nz = dz * inv
+    delta = rs - d
+    a_i = r_i - 0.5 * delta
+    a_j = r_j - 0.5 * delta
+    k_n, k_s, tan_phi, k_r, eta_r = pair_parameters(r_i, material[i], r_j, material[j], young,
+                                                    ratio, tanf, beta, eta)
+    fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact(
+        nx, ny, nz, delta, a_i, a_j,
+        vel[j, 0] - vel[i, 0], vel[j, 1] - vel[i, 1], vel[j, 2] - vel[i, 2],
+        angvel[i, 0], angvel[i, 1], angvel[i, 2], angvel[j, 0], angvel[j, 1], angvel[j, 2],
+        k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s, hist_r, p, with_rolling)
+    fx = fsx - fn * nx
+    fy = fsy - fn * ny
+    fz = fsz - fn * nz
+    out_force[i, 0] += fx
+    out_force[i, 1] += fy
+    out_force[i, 2] += fz
+    out_force[j, 0] -= fx
+    out_force[j, 1] -= fy
+    out_force[j, 2] -= fz
+    # n x fs, shared by both torques (eq. 13)
+    cx = ny * fsz - nz * fsy
+    cy = nz * fsx - nx * fsz
+    cz = nx * fsy - ny * fsx
+    out_torque[i, 0] += a_i * cx + mrx
+    out_torque[i, 1] += a_i * cy + mry
+    out_torque[i, 2] += a_i * cz + mrz
+    out_torque[j, 0] += a_j * cx - mrx
+    out_torque[j, 1] += a_j * cy - mry
+    out_torque[j, 2] += a_j * cz - mrz
+
+
+@njit(cache=True, inline="always")
+def _chunk(c, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
+           pair_j, chunk_pair_start, n_chunks, hist_s, hist_r, with_rolling, dt, out_force,
+           out_torque):
+    """Pairs of chunk c whose partner lies in chunk c-1, c or c+1."""
+    n = pos.shape[0]
+    for p in range(chunk_pair_start[c], chunk_pair_start[c + 1]):
+        j = pair_j[p]
+        cj = ((j + 1) * n_chunks - 1) // n
+        if cj < c - 1 or cj > c + 1:
+            continue
+        _sphere_pair(p, pair_i[p], j, pos, vel, angvel, radius, material, young, ratio, tanf,
+                     beta, eta, hist_s, hist_r, with_rolling, dt, out_force, out_torque)
+
+
+@njit(cache=True, inline="always")
+def _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
+              pair_j, leftover, hist_s, hist_r, with_rolling, dt, out_force, out_torque):
+    for q in range(leftover.shape[0]):
+        p = leftover[q]
+        _sphere_pair(p, pair_i[p], pair_j[p], pos, vel, angvel, radius, material, young,
+                     ratio, tanf, beta, eta, hist_s, hist_r, with_rolling, dt, out_force,
+                     out_torque)
+
+
+@njit(cache=True, parallel=True)
+def sphere_forces_parallel(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
+                           pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r,
+                           with_rolling, dt, out_force, out_torque):
+    """Add all sphere–sphere contact forces and torques into ``out_force``/``out_torque``.
+
+    Parameters
+    ----------
+    pos, vel, angvel : float64 (n, 3)
+    radius : float64 (n,); material : int32 (n,)
+    young, ratio, tanf, beta, eta : float64 (n_mat,)
+        Modulus (Pa), α, tan φ, β, η.
+    pair_i, pair_j : int32 (n_pairs,)
+    chunk_pair_start : int64 (n_chunks + 1,)
+        Pair range of each sphere chunk; chunk c = spheres ``[c·n/n_ch, (c+1)·n/n_ch)``.
+    leftover : int64 (n_left,)
+        Pairs spanning more than one chunk, evaluated serially at the end.
+    hist_s, hist_r : float64 (n_pairs, 3)
+        Contact history, updated in place.
+    with_rolling : bool; dt : float, s
+    out_force, out_torque : float64 (n, 3)
+        Accumulators (N, N·m).
+
+    Notes
+    -----
+    Chunks of one colour (``c mod 3``) run in parallel; a chunk writes only its own spheres
+    and those of its two neighbouring chunks, so there are no write races, and the serial
+    twin :func:`sphere_forces_serial` visits the chunks in the same order: the sums do not
+    depend on the number of threads.
+    """
+    for colour in range(3):
+        n_here = (n_chunks - colour + 2) // 3
+        for t in prange(n_here):
+            _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
+                   beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, hist_s, hist_r,
+                   with_rolling, dt, out_force, out_torque)
+    _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
+              pair_j, leftover, hist_s, hist_r, with_rolling, dt, out_force, out_torque)
+
+
+@njit(cache=True)
+def sphere_forces_serial(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
+                         pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r,
+                         with_rolling, dt, out_force, out_torque):
+    """Single-thread twin of :func:`sphere_forces_parallel` (same order, same sums)."""
+    for colour in range(3):
+        n_here = (n_chunks - colour + 2) // 3
+        for t in range(n_here):
+            _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
+                   beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, hist_s, hist_r,
+                   with_rolling, dt, out_force, out_torque)
+    _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
+              pair_j, leftover, hist_s, hist_r, with_rolling, dt, out_force, out_torque)
+
+
+@njit(cache=True)
+def wall_forces(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
+                wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, n_wc,
+                hist_s, hist_r, with_rolling, dt, out_force, out_torque, out_wall_force):
+    """Add sphere–plane contact forces; the plane acts as a sphere of the same radius.
+
+    The normal from the sphere (*i*) to the wall (*j*) is ``-wall_normal``; the overlap is
+    ``δ = r − (x − p)·n_w``. ``out_wall_force`` (n_w, 3) receives the force on each wall.
+    """
+    out_wall_force[:, :] = 0.0
+    for p in range(n_wc):
+        i = wall_sphere[p]
+        w = wall_id[p]
+        r = radius[i]
+        dist = ((pos[i, 0] - wall_point[w, 0]) * wall_normal[w, 0]
+                + (pos[i, 1] - wall_point[w, 1]) * wall_normal[w, 1]
+                + (pos[i, 2] - wall_point[w, 2]) * wall_normal[w, 2])
+        delta = r - dist
+        if delta <= 0.0:
+            hist_s[p, 0] = 0.0
+            hist_s[p, 1] = 0.0
+            hist_s[p, 2] = 0.0
+            if with_rolling:
+                hist_r[p, 0] = 0.0
+                hist_r[p, 1] = 0.0
+                hist_r[p, 2] = 0.0
+            continue
+        nx = -wall_normal[w, 0]
+        ny = -wall_normal[w, 1]
+        nz = -wall_normal[w, 2]
+        a_i = r - 0.5 * delta
+        k_n, k_s, tan_phi, k_r, eta_r = pair_parameters(r, material[i], r, wall_mat[w], young,
+                                                        ratio, tanf, beta, eta)
+        fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact(
+            nx, ny, nz, delta, a_i, 0.0,
+            wall_vel[w, 0] - vel[i, 0], wall_vel[w, 1] - vel[i, 1], wall_vel[w, 2] - vel[i, 2],
+            angvel[i, 0], angvel[i, 1], angvel[i, 2], 0.0, 0.0, 0.0,
+            k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s, hist_r, p, with_rolling)
+        fx = fsx - fn * nx
+        fy = fsy - fn * ny
+        fz = fsz - fn * nz
+        out_force[i, 0] += fx
+        out_force[i, 1] += fy
+        out_force[i, 2] += fz
+        out_wall_force[w, 0] -= fx
+        out_wall_force[w, 1] -= fy
+        out_wall_force[w, 2] -= fz
+        out_torque[i, 0] += a_i * (ny * fsz - nz * fsy) + mrx
+        out_torque[i, 1] += a_i * (nz * fsx - nx * fsz) + mry
+        out_torque[i, 2] += a_i * (nx * fsy - ny * fsx) + mrz

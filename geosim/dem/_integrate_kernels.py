@@ -1,0 +1,139 @@
+"""Numba kernels of the central-difference integrator with Cundall damping, and the DE
+stable-time-step bound."""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from geosim.dem.law import pair_parameters
+
+#: status bits returned by :func:`leapfrog`
+STATUS_OK = 0
+STATUS_NONFINITE = 1
+
+
+@njit(cache=True, inline="always")
+def _damped(a, v, dt, lam):
+    """Cundall non-viscous damping of one component: ``a·(1 − λ·sgn(a·(v + a·dt/2)))``."""
+    s = a * (v + 0.5 * dt * a)
+    if s > 0.0:
+        return a * (1.0 - lam)
+    if s < 0.0:
+        return a * (1.0 + lam)
+    return a
+
+
+@njit(cache=True, inline="always")
+def _leapfrog_block(b, pos, vel, angvel, force, torque, mass, inertia, material, active,
+                    damping, gx, gy, gz, dt, n_blocks, out_block):
+    n = pos.shape[0]
+    bad = 0
+    for i in range(b * n // n_blocks, (b + 1) * n // n_blocks):
+        if not active[i]:
+            continue
+        lam = damping[material[i]]
+        im = 1.0 / mass[i]
+        ii = 1.0 / inertia[i]
+        g = (gx, gy, gz)
+        for c in range(3):
+            a = force[i, c] * im + g[c]
+            if lam > 0.0:
+                a = _damped(a, vel[i, c], dt, lam)
+            vel[i, c] += dt * a
+            pos[i, c] += dt * vel[i, c]
+            al = torque[i, c] * ii
+            if lam > 0.0:
+                al = _damped(al, angvel[i, c], dt, lam)
+            angvel[i, c] += dt * al
+            force[i, c] = 0.0
+            torque[i, c] = 0.0
+        if not (math.isfinite(pos[i, 0]) and math.isfinite(pos[i, 1])
+                and math.isfinite(pos[i, 2])):
+            bad = 1
+    out_block[b] = bad
+
+
+@njit(cache=True, inline="always")
+def _status(out_block, n_blocks):
+    for b in range(n_blocks):
+        if out_block[b]:
+            return STATUS_NONFINITE
+    return STATUS_OK
+
+
+@njit(cache=True, parallel=True)
+def leapfrog_parallel(pos, vel, angvel, force, torque, mass, inertia, material, active,
+                      damping, gx, gy, gz, dt, n_blocks, out_block):
+    """One central-difference step (eqs. 16–18, 27–28) for every active sphere.
+
+    ``a = (f/m + g)``, damped per component with ``c_f = damping[material]``:
+    ``a ← a·(1 − c·sgn(a·(v + a·dt/2)))``; ``v ← v + a·dt``, ``x ← x + v·dt``; likewise
+    ``α = M/I`` and ``ω ← ω + α·dt`` (spheres: orientation is not needed). Gravity is
+    damped with the contact force, as in eq. 27 where ``f`` is the total force (YADE's
+    ``dampGravity=True``). ``force`` and ``torque`` are reset to zero afterwards.
+
+    Parameters
+    ----------
+    pos, vel, angvel, force, torque : float64 (n, 3)
+    mass, inertia : float64 (n,); material : int32 (n,); active : bool (n,)
+    damping : float64 (n_mat,)
+    gx, gy, gz : float, m/s²
+    dt : float, s
+    n_blocks : int; out_block : int64 (n_blocks,) scratch
+
+    Returns
+    -------
+    int
+        ``STATUS_NONFINITE`` if any updated position is not finite, else ``STATUS_OK``.
+    """
+    for b in prange(n_blocks):
+        _leapfrog_block(b, pos, vel, angvel, force, torque, mass, inertia, material, active,
+                        damping, gx, gy, gz, dt, n_blocks, out_block)
+    return _status(out_block, n_blocks)
+
+
+@njit(cache=True)
+def leapfrog_serial(pos, vel, angvel, force, torque, mass, inertia, material, active,
+                    damping, gx, gy, gz, dt, n_blocks, out_block):
+    """Single-thread twin of :func:`leapfrog_parallel`."""
+    for b in range(n_blocks):
+        _leapfrog_block(b, pos, vel, angvel, force, torque, mass, inertia, material, active,
+                        damping, gx, gy, gz, dt, n_blocks, out_block)
+    return _status(out_block, n_blocks)
+
+
+@njit(cache=True)
+def gerschgorin_rates(radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
+                      pair_i, pair_j, wall_sphere, wall_id, n_wc, wall_mat, out_rate):
+    """Per-sphere upper bound of the largest eigenvalue of M⁻¹K (eqs. 19, 21).
+
+    Row sums (block Gerschgorin) over the candidate contacts: translation
+    ``Σ_c 2·max(K_n, K_s)/m_i`` (a wall contact counts once, the wall does not move),
+    rotation ``Σ_c 2·(K_s·r_i² + k_r)/I_i``. ``out_rate`` (n,) gets ``λ_i`` in 1/s².
+    """
+    n = radius.shape[0]
+    out_rate[:] = 0.0
+    tr = out_rate.copy()
+    ro = out_rate.copy()
+    for p in range(pair_i.shape[0]):
+        i = pair_i[p]
+        j = pair_j[p]
+        k_n, k_s, _t, k_r, _e = pair_parameters(radius[i], material[i], radius[j], material[j],
+                                                young, ratio, tanf, beta, eta)
+        k = 2.0 * max(k_n, k_s)
+        tr[i] += k
+        tr[j] += k
+        ro[i] += 2.0 * (k_s * radius[i] ** 2 + k_r)
+        ro[j] += 2.0 * (k_s * radius[j] ** 2 + k_r)
+    for p in range(n_wc):
+        i = wall_sphere[p]
+        k_n, k_s, _t, k_r, _e = pair_parameters(radius[i], material[i], radius[i],
+                                                wall_mat[wall_id[p]], young, ratio, tanf,
+                                                beta, eta)
+        tr[i] += max(k_n, k_s)
+        ro[i] += k_s * radius[i] ** 2 + k_r
+    for i in range(n):
+        if active[i]:
+            out_rate[i] = max(tr[i] / mass[i], ro[i] / inertia[i])

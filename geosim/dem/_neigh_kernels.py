@@ -1,0 +1,285 @@
+"""Numba kernels of the neighbour search: cell binning, Verlet pair lists, history transfer.
+
+A candidate pair (i, j) is stored once, in the segment of its *owner* i, the larger sphere
+(ties broken by the lower index): ``key(j) < key(i)`` with
+``key(k) = (r_k, -k)``. The owner searches the cells within ``2·r_i + skin`` of its centre,
+so a grid sized for the typical sphere does not degrade when a few spheres are 3 or 10
+times larger: the large ones search further, the small ones stay in their 27 cells.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(cache=True, inline="always")
+def _owns(r_i, i, r_j, j):
+    return r_j < r_i or (r_j == r_i and j > i)
+
+
+@njit(cache=True, inline="always")
+def _cell_range(x, reach, lo, inv_h, d):
+    a = int(math.floor((x - reach - lo) * inv_h))
+    b = int(math.floor((x + reach - lo) * inv_h))
+    if a < 0:
+        a = 0
+    if b > d - 1:
+        b = d - 1
+    return a, b
+
+
+@njit(cache=True)
+def bin_spheres(pos, active, lo, inv_h, dims, axes, out_cell, out_cell_start, out_sorted):
+    """Counting sort of the active spheres into a cell grid.
+
+    The linear cell index is ``(c[a0]·d[a1] + c[a1])·d[a2] + c[a2]`` with ``axes = (a0, a1,
+    a2)`` ordered slowest to fastest. Inactive spheres get cell ``n_cells`` and come last.
+
+    Parameters
+    ----------
+    pos : float64 (n, 3); active : bool (n,)
+    lo : float64 (3,), grid origin; inv_h : float, 1/cell size; dims : int64 (3,)
+    axes : int64 (3,)
+    out_cell : int64 (n,); out_cell_start : int64 (n_cells + 2,); out_sorted : int64 (n,)
+
+    Returns
+    -------
+    int
+        Number of binned (active) spheres.
+    """
+    n = pos.shape[0]
+    a0, a1, a2 = axes[0], axes[1], axes[2]
+    d1, d2 = dims[a1], dims[a2]
+    n_cells = dims[0] * dims[1] * dims[2]
+    out_cell_start[:] = 0
+    for i in range(n):
+        if active[i]:
+            c0 = min(max(int((pos[i, a0] - lo[a0]) * inv_h), 0), dims[a0] - 1)
+            c1 = min(max(int((pos[i, a1] - lo[a1]) * inv_h), 0), d1 - 1)
+            c2 = min(max(int((pos[i, a2] - lo[a2]) * inv_h), 0), d2 - 1)
+            c = (c0 * d1 + c1) * d2 + c2
+        else:
+            c = n_cells
+        out_cell[i] = c
+        out_cell_start[c + 1] += 1
+    for c in range(n_cells + 1):
+        out_cell_start[c + 1] += out_cell_start[c]
+    n_binned = out_cell_start[n_cells]
+    # stable fill: use the end markers as cursors, then shift back
+    for i in range(n):
+        c = out_cell[i]
+        out_sorted[out_cell_start[c]] = i
+        out_cell_start[c] += 1
+    for c in range(n_cells, 0, -1):
+        out_cell_start[c] = out_cell_start[c - 1]
+    out_cell_start[0] = 0
+    return n_binned
+
+
+@njit(cache=True, inline="always")
+def _visit(i, pos, radius, lo, inv_h, dims, axes, cell_start, sorted_idx, skin, out_j, start,
+           fill):
+    """Scan the cells around owner i; count (fill=False) or write (fill=True) candidates."""
+    a0, a1, a2 = axes[0], axes[1], axes[2]
+    d1, d2 = dims[a1], dims[a2]
+    r_i = radius[i]
+    xi, yi, zi = pos[i, 0], pos[i, 1], pos[i, 2]
+    reach = 2.0 * r_i + skin
+    b0, e0 = _cell_range(pos[i, a0], reach, lo[a0], inv_h, dims[a0])
+    b1, e1 = _cell_range(pos[i, a1], reach, lo[a1], inv_h, d1)
+    b2, e2 = _cell_range(pos[i, a2], reach, lo[a2], inv_h, d2)
+    k = 0
+    for c0 in range(b0, e0 + 1):
+        for c1 in range(b1, e1 + 1):
+            base = (c0 * d1 + c1) * d2
+            for s in range(cell_start[base + b2], cell_start[base + e2 + 1]):
+                j = sorted_idx[s]
+                r_j = radius[j]
+                if not _owns(r_i, i, r_j, j):
+                    continue
+                dx = pos[j, 0] - xi
+                dy = pos[j, 1] - yi
+                dz = pos[j, 2] - zi
+                cut = r_i + r_j + skin
+                if dx * dx + dy * dy + dz * dz < cut * cut:
+                    if fill:
+                        out_j[start + k] = j
+                    k += 1
+    return k
+
+
+@njit(cache=True, parallel=True)
+def count_pairs(pos, radius, active, lo, inv_h, dims, axes, cell_start, sorted_idx, skin,
+                out_count):
+    """Number of candidate partners of each owner (``d < r_i + r_j + skin``)."""
+    n = pos.shape[0]
+    dummy = np.empty(0, dtype=np.int32)
+    for i in prange(n):
+        if active[i]:
+            out_count[i] = _visit(i, pos, radius, lo, inv_h, dims, axes, cell_start,
+                                  sorted_idx, skin, dummy, 0, False)
+        else:
+            out_count[i] = 0
+
+
+@njit(cache=True, parallel=True)
+def fill_pairs(pos, radius, active, lo, inv_h, dims, axes, cell_start, sorted_idx, skin,
+               seg_start, out_i, out_j):
+    """Write the candidates of each owner into its segment, sorted by partner index."""
+    n = pos.shape[0]
+    for i in prange(n):
+        s0 = seg_start[i]
+        s1 = seg_start[i + 1]
+        if s1 == s0:
+            continue
+        _visit(i, pos, radius, lo, inv_h, dims, axes, cell_start, sorted_idx, skin, out_j,
+               s0, True)
+        for a in range(s0 + 1, s1):  # insertion sort: segments are short
+            v = out_j[a]
+            b = a - 1
+            while b >= s0 and out_j[b] > v:
+                out_j[b + 1] = out_j[b]
+                b -= 1
+            out_j[b + 1] = v
+        for a in range(s0, s1):
+            out_i[a] = i
+
+
+@njit(cache=True, inline="always")
+def _find(seg_start, pair_j, owner, partner):
+    lo = seg_start[owner]
+    hi = seg_start[owner + 1]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        v = pair_j[mid]
+        if v < partner:
+            lo = mid + 1
+        elif v > partner:
+            hi = mid
+        else:
+            return mid
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def transfer_history(seg_start, pair_j, perm, old_seg_start, old_pair_j, old_hs, old_hr,
+                     out_hs, out_hr, with_rolling):
+    """Carry shear force and rolling moment of persisting pairs into the new list.
+
+    ``perm[k]`` is the old index of the sphere now at ``k``. A pair whose owner changed
+    (equal radii reordered) takes the history with the opposite sign (it is stored as
+    acting on the owner). New pairs start from zero.
+    """
+    n = seg_start.shape[0] - 1
+    for i in prange(n):
+        oi = perm[i]
+        for p in range(seg_start[i], seg_start[i + 1]):
+            oj = perm[pair_j[p]]
+            sgn = 1.0
+            q = _find(old_seg_start, old_pair_j, oi, oj)
+            if q < 0:
+                q = _find(old_seg_start, old_pair_j, oj, oi)
+                sgn = -1.0
+            for c in range(3):
+                out_hs[p, c] = sgn * old_hs[q, c] if q >= 0 else 0.0
+            if with_rolling:
+                for c in range(3):
+                    out_hr[p, c] = sgn * old_hr[q, c] if q >= 0 else 0.0
+
+
+@njit(cache=True)
+def wall_candidates(pos, radius, active, wall_point, wall_normal, skin, out_sphere, out_wall):
+    """Sphere–wall candidates: signed distance to the plane below ``r + skin``.
+
+    Returns the number found; when it exceeds the buffer length only the count is exact
+    (the caller grows the buffers and calls again).
+    """
+    n = pos.shape[0]
+    nw = wall_point.shape[0]
+    cap = out_sphere.shape[0]
+    k = 0
+    for i in range(n):
+        if not active[i]:
+            continue
+        for w in range(nw):
+            d = ((pos[i, 0] - wall_point[w, 0]) * wall_normal[w, 0]
+                 + (pos[i, 1] - wall_point[w, 1]) * wall_normal[w, 1]
+                 + (pos[i, 2] - wall_point[w, 2]) * wall_normal[w, 2])
+            if d < radius[i] + skin:
+                if k < cap:
+                    out_sphere[k] = i
+                    out_wall[k] = w
+                k += 1
+    return k
+
+
+@njit(cache=True)
+def transfer_wall_history(sphere, wall, n_wc, perm, old_sphere, old_wall, n_old, old_hs,
+                          old_hr, out_hs, out_hr, with_rolling):
+    """History of persisting sphere–wall contacts (old lists sorted by sphere index)."""
+    inv = np.empty(perm.shape[0], dtype=np.int64)
+    for k in range(perm.shape[0]):
+        inv[perm[k]] = k
+    # map old sphere indices to new ones, then walk both lists (each sorted by new index
+    # only when no permutation happened, so use a per-sphere lookup table instead)
+    first = np.full(perm.shape[0] + 1, -1, dtype=np.int64)
+    for q in range(n_old - 1, -1, -1):
+        first[inv[old_sphere[q]]] = q
+    for p in range(n_wc):
+        q = first[sphere[p]]
+        found = -1
+        if q >= 0:
+            s_old = old_sphere[q]
+            while q < n_old and old_sphere[q] == s_old:
+                if old_wall[q] == wall[p]:
+                    found = q
+                    break
+                q += 1
+        for c in range(3):
+            out_hs[p, c] = old_hs[found, c] if found >= 0 else 0.0
+        if with_rolling:
+            for c in range(3):
+                out_hr[p, c] = old_hr[found, c] if found >= 0 else 0.0
+
+
+@njit(cache=True, inline="always")
+def _max_disp_block(b, pos, pos_ref, active, n_blocks):
+    n = pos.shape[0]
+    m = 0.0
+    for i in range(b * n // n_blocks, (b + 1) * n // n_blocks):
+        if active[i]:
+            dx = pos[i, 0] - pos_ref[i, 0]
+            dy = pos[i, 1] - pos_ref[i, 1]
+            dz = pos[i, 2] - pos_ref[i, 2]
+            d2 = dx * dx + dy * dy + dz * dz
+            if not d2 <= m:  # also propagates NaN
+                m = d2
+    return m
+
+
+@njit(cache=True, inline="always")
+def _max_of(out_block, n_blocks):
+    m = 0.0
+    for b in range(n_blocks):
+        if not out_block[b] <= m:
+            m = out_block[b]
+    return m
+
+
+@njit(cache=True, parallel=True)
+def max_displacement_sq_parallel(pos, pos_ref, active, n_blocks, out_block):
+    """``max |x − x_ref|²`` over active spheres, reduced over fixed blocks (reproducible)."""
+    for b in prange(n_blocks):
+        out_block[b] = _max_disp_block(b, pos, pos_ref, active, n_blocks)
+    return _max_of(out_block, n_blocks)
+
+
+@njit(cache=True)
+def max_displacement_sq_serial(pos, pos_ref, active, n_blocks, out_block):
+    """Single-thread twin of :func:`max_displacement_sq_parallel`."""
+    for b in range(n_blocks):
+        out_block[b] = _max_disp_block(b, pos, pos_ref, active, n_blocks)
+    return _max_of(out_block, n_blocks)

@@ -1,0 +1,165 @@
+"""The DE contact law as small scalar Numba functions (paper eqs. 4–13).
+
+These functions take scalars and one row of a history array, so the sphere–sphere loop,
+the rigid walls and the sphere–facet interface (``geosim.interface``) all evaluate the same
+law. A contact joins body *i* to body *j*; ``n`` is the unit normal from *i* towards *j*.
+
+Sign conventions
+----------------
+* ``fn >= 0`` is the magnitude of the repulsive normal force; the force on *i* is
+  ``-fn·n + fs`` and the force on *j* is ``fn·n - fs``.
+* ``fs`` (stored in ``hist_s[p]``) is the shear force acting on *i*.
+* ``mr`` (stored in ``hist_r[p]``) is the rolling moment acting on *i*; *j* gets ``-mr``.
+* The torques (eq. 13) are ``a_i·n × fs + mr`` on *i* and ``a_j·n × fs − mr`` on *j*, with
+  the lever arms ``a_i = r_i − δ/2``, ``a_j = r_j − δ/2`` to the contact point in the middle
+  of the overlap, which conserves angular momentum exactly.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def series(k_a: float, k_b: float) -> float:
+    """Series combination ``k_a·k_b/(k_a + k_b)`` of two springs (eq. 6)."""
+    return k_a * k_b / (k_a + k_b)
+
+
+@njit(cache=True, inline="always")
+def pair_parameters(r_i, mat_i, r_j, mat_j, young, stiffness_ratio, tan_friction,
+                    rolling_stiffness, rolling_plastic):
+    """Contact constants of a pair from per-material arrays.
+
+    ``K_n = k_i k_j/(k_i + k_j)`` with ``k = 2·E·r`` (eq. 6a), ``K_s`` likewise with
+    ``α·k`` (eq. 6b), ``tan φ = tan min(φ_i, φ_j)`` (eq. 7), rolling stiffness
+    ``k_r = β K_s r²`` (eq. 9) and plastic coefficient ``η r`` (eq. 10) with
+    ``r = (r_i + r_j)/2`` (eq. 6c). For a wall pass ``r_j = r_i``.
+
+    Returns
+    -------
+    (k_n N/m, k_s N/m, tan_phi, k_r N·m/rad, eta_r m)
+    """
+    kn_i = 2.0 * young[mat_i] * r_i
+    kn_j = 2.0 * young[mat_j] * r_j
+    k_n = series(kn_i, kn_j)
+    k_s = series(stiffness_ratio[mat_i] * kn_i, stiffness_ratio[mat_j] * kn_j)
+    tan_phi = min(tan_friction[mat_i], tan_friction[mat_j])
+    r = 0.5 * (r_i + r_j)
+    k_r = min(rolling_stiffness[mat_i], rolling_stiffness[mat_j]) * k_s * r * r
+    eta_r = min(rolling_plastic[mat_i], rolling_plastic[mat_j]) * r
+    return k_n, k_s, tan_phi, k_r, eta_r
+
+
+@njit(cache=True, inline="always")
+def _rotate_into_plane(hist, p, nx, ny, nz):
+    """Project ``hist[p]`` onto the plane normal to n, keeping its length."""
+    hx = hist[p, 0]
+    hy = hist[p, 1]
+    hz = hist[p, 2]
+    old2 = hx * hx + hy * hy + hz * hz
+    if old2 == 0.0:
+        return 0.0, 0.0, 0.0
+    hn = hx * nx + hy * ny + hz * nz
+    hx -= hn * nx
+    hy -= hn * ny
+    hz -= hn * nz
+    new2 = hx * hx + hy * hy + hz * hz
+    if new2 > 0.0:
+        s = math.sqrt(old2 / new2)
+        return hx * s, hy * s, hz * s
+    return 0.0, 0.0, 0.0
+
+
+@njit(cache=True, inline="always")
+def linear_contact(nx, ny, nz, delta, a_i, a_j,
+                   dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
+                   k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s, hist_r, p, with_rolling):
+    """Linear spring–slider contact with rolling resistance; updates the history row ``p``.
+
+    Parameters
+    ----------
+    nx, ny, nz : float
+        Unit normal from *i* to *j*.
+    delta : float, m
+        Overlap ``r_i + r_j − d > 0``.
+    a_i, a_j : float, m
+        Lever arms from the centres to the contact point.
+    dvx, dvy, dvz : float, m/s
+        ``v_j − v_i`` (centre velocities; a wall passes its own velocity as ``v_j``).
+    wi*, wj* : float, rad/s
+        Angular velocities (a wall passes zeros).
+    k_n, k_s, tan_phi, k_r, eta_r : float
+        From :func:`pair_parameters`.
+    dt : float, s
+    hist_s : float64 (n_pairs, 3), N
+        Shear force on *i*, rotated into the current plane then incremented:
+        ``fs ← R·fs + K_s·v_t·dt`` (eq. 4b), capped at ``|fs| ≤ fn·tan φ`` (eq. 7).
+    hist_r : float64 (n_pairs, 3), N·m
+        Rolling moment on *i*: ``mr ← R·mr − k_r·ω_r·dt`` (eqs. 8–9), capped at
+        ``|mr| ≤ η·r·fn`` (eqs. 10–12). Only touched when ``with_rolling``.
+    p : int
+        History row.
+    with_rolling : bool
+
+    Returns
+    -------
+    fn, fsx, fsy, fsz, mrx, mry, mrz : float
+        Normal force magnitude ``K_n·δ`` (eq. 4a), shear force and rolling moment on *i*.
+    """
+    # velocity of j relative to i at the contact point: dv - (a_i w_i + a_j w_j) x n
+    sx = a_i * wix + a_j * wjx
+    sy = a_i * wiy + a_j * wjy
+    sz = a_i * wiz + a_j * wjz
+    vx = dvx - (sy * nz - sz * ny)
+    vy = dvy - (sz * nx - sx * nz)
+    vz = dvz - (sx * ny - sy * nx)
+    vn = vx * nx + vy * ny + vz * nz
+    vx -= vn * nx
+    vy -= vn * ny
+    vz -= vn * nz
+    # shear force carried into the current contact plane, then twisted with the mean spin
+    fsx, fsy, fsz = _rotate_into_plane(hist_s, p, nx, ny, nz)
+    th = 0.5 * dt * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz)
+    tx = ny * fsz - nz * fsy
+    ty = nz * fsx - nx * fsz
+    tz = nx * fsy - ny * fsx
+    fsx += th * tx + k_s * dt * vx
+    fsy += th * ty + k_s * dt * vy
+    fsz += th * tz + k_s * dt * vz
+    fn = k_n * delta
+    cap = tan_phi * fn
+    f2 = fsx * fsx + fsy * fsy + fsz * fsz
+    if f2 > cap * cap:
+        s = cap / math.sqrt(f2)
+        fsx *= s
+        fsy *= s
+        fsz *= s
+    hist_s[p, 0] = fsx
+    hist_s[p, 1] = fsy
+    hist_s[p, 2] = fsz
+    mrx = 0.0
+    mry = 0.0
+    mrz = 0.0
+    if with_rolling and k_r > 0.0:
+        mrx, mry, mrz = _rotate_into_plane(hist_r, p, nx, ny, nz)
+        rx = wix - wjx
+        ry = wiy - wjy
+        rz = wiz - wjz
+        rn = rx * nx + ry * ny + rz * nz
+        mrx -= k_r * dt * (rx - rn * nx)
+        mry -= k_r * dt * (ry - rn * ny)
+        mrz -= k_r * dt * (rz - rn * nz)
+        mcap = eta_r * fn
+        m2 = mrx * mrx + mry * mry + mrz * mrz
+        if m2 > mcap * mcap:
+            s = mcap / math.sqrt(m2)
+            mrx *= s
+            mry *= s
+            mrz *= s
+        hist_r[p, 0] = mrx
+        hist_r[p, 1] = mry
+        hist_r[p, 2] = mrz
+    return fn, fsx, fsy, fsz, mrx, mry, mrz

@@ -1,0 +1,225 @@
+"""Verlet neighbour lists on a cell grid, with spatial sorting and contact history.
+
+The list holds every sphere pair closer than ``r_i + r_j + skin`` and every sphere–wall pair
+closer than ``r + skin``. It is rebuilt only when a sphere has moved more than half the
+skin (or a wall plus a sphere together more than the skin) since the last build; shear
+forces and rolling moments of pairs that persist are carried over.
+
+For two threads without write races, spheres are split into ``n_chunks`` index ranges that
+are wider than the index distance of almost every pair (the grid orders spheres along the
+longest axis of the packing); the force loop then runs the chunks in three colours
+(``c mod 3``), so two chunks running at once never touch the same sphere. The few pairs
+that span more than one chunk (``leftover``) are done serially. The result does not depend
+on the number of threads.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geosim.dem import _neigh_kernels as K
+from geosim.dem.state import DEState
+from geosim.dem.walls import Walls
+from geosim.errors import ConfigError
+
+#: Number of blocks for reproducible reductions over spheres.
+N_BLOCKS = 64
+
+
+class NeighbourList:
+    """Candidate pairs, their contact history and the chunking of the force loop.
+
+    Parameters
+    ----------
+    skin : float, m
+        Verlet skin; candidates are pairs within ``r_i + r_j + skin``.
+    with_rolling : bool
+        Keep a rolling-moment history (eqs. 8–12).
+    sort_every : int
+        Spatially reorder the spheres every this many rebuilds (0: never). Reordering
+        permutes all :class:`DEState` arrays; ``state.ids`` keeps the original index and
+        :attr:`last_perm` the permutation of the last reorder (``new[k] = old[perm[k]]``).
+
+    Attributes
+    ----------
+    pair_i, pair_j : int32 (n_pairs,)
+        Owner and partner; ``pair_i`` is non-decreasing, partners sorted within a segment.
+    seg_start : int64 (n + 1,)
+    hist_s, hist_r : float64 (n_pairs, 3)
+        Shear force and rolling moment on the owner.
+    wall_sphere, wall_id : int32 (n_wc,); wall_hist_s, wall_hist_r : float64 (n_wc, 3)
+    n_chunks : int; leftover : int64 (n_left,)
+    n_builds : int
+    """
+
+    def __init__(self, skin: float, with_rolling: bool = False, sort_every: int = 10):
+        if not skin > 0:
+            raise ConfigError("must be > 0", "dem.skin", skin)
+        self.skin = float(skin)
+        self.with_rolling = bool(with_rolling)
+        self.sort_every = int(sort_every)
+        self.n_builds = 0
+        self.n_pairs = 0
+        self.n_wc = 0
+        self.pair_i = np.zeros(0, np.int32)
+        self.pair_j = np.zeros(0, np.int32)
+        self.seg_start = np.zeros(1, np.int64)
+        self.hist_s = np.zeros((0, 3))
+        self.hist_r = np.zeros((1, 3))
+        self.wall_sphere = np.zeros(0, np.int32)
+        self.wall_id = np.zeros(0, np.int32)
+        self.wall_hist_s = np.zeros((0, 3))
+        self.wall_hist_r = np.zeros((1, 3))
+        self.n_chunks = 1
+        self.leftover = np.zeros(0, np.int64)
+        self.chunk_pair_start = np.zeros(2, np.int64)
+        self.pos_ref = np.zeros((0, 3))
+        self.wall_ref = np.zeros((0, 3))
+        self.last_perm: np.ndarray | None = None
+        self._block = np.zeros(N_BLOCKS)
+        self._dirty = True
+
+    # ------------------------------------------------------------------ criteria
+    def invalidate(self) -> None:
+        """Force a rebuild at the next :meth:`update` (after activating/removing spheres)."""
+        self._dirty = True
+
+    def needs_rebuild(self, state: DEState, walls: Walls | None = None) -> bool:
+        """True if a sphere moved more than skin/2, or a sphere and a wall more than skin."""
+        if self._dirty or self.pos_ref.shape != state.pos.shape:
+            return True
+        d2 = K.max_displacement_sq_serial(state.pos, self.pos_ref, state.active, N_BLOCKS,
+                                   self._block)
+        if not np.isfinite(d2):
+            return True
+        d = np.sqrt(d2)
+        w = 0.0
+        if walls is not None and walls.n:
+            w = float(np.max(np.linalg.norm(walls.point - self.wall_ref, axis=1)))
+        return 2.0 * d > self.skin or d + w > self.skin
+
+    def update(self, state: DEState, walls: Walls | None = None) -> bool:
+        """Rebuild if :meth:`needs_rebuild`; return True when it did."""
+        if self.needs_rebuild(state, walls):
+            self.build(state, walls)
+            return True
+        return False
+
+    # ------------------------------------------------------------------ build
+    def _grid(self, state: DEState):
+        act = state.active
+        p = state.pos[act]
+        r = state.radius[act]
+        lo = p.min(axis=0) - 1e-9
+        hi = p.max(axis=0) + 1e-9
+        ext = hi - lo
+        h = 2.0 * float(np.median(r)) + self.skin
+        n_act = p.shape[0]
+        # keep the grid at most ~4 cells per sphere (sparse clouds, deposition)
+        while np.prod(np.floor(ext / h) + 1) > 4 * n_act + 64:
+            h *= 1.26
+        dims = (np.floor(ext / h) + 1).astype(np.int64)
+        axes = np.argsort(-ext, kind="stable").astype(np.int64)  # longest axis slowest
+        return lo, h, dims, axes
+
+    def build(self, state: DEState, walls: Walls | None = None) -> None:
+        """Rebuild pairs and wall candidates, optionally reorder spheres spatially."""
+        n = state.n
+        if state.n_active == 0:
+            self._set_empty(state, walls)
+            return
+        lo, h, dims, axes = self._grid(state)
+        n_cells = int(np.prod(dims))
+        cell = np.empty(n, np.int64)
+        cell_start = np.empty(n_cells + 2, np.int64)
+        order = np.empty(n, np.int64)
+        K.bin_spheres(state.pos, state.active, lo, 1.0 / h, dims, axes, cell, cell_start,
+                      order)
+        perm = np.arange(n, dtype=np.int64)
+        reorder = self.sort_every > 0 and self.n_builds % self.sort_every == 0
+        if reorder and not np.array_equal(order, perm):
+            perm = order
+            state.permute(perm)
+            self.last_perm = perm
+            K.bin_spheres(state.pos, state.active, lo, 1.0 / h, dims, axes, cell,
+                          cell_start, order)
+        count = np.empty(n, np.int64)
+        K.count_pairs(state.pos, state.radius, state.active, lo, 1.0 / h, dims, axes,
+                      cell_start, order, self.skin, count)
+        seg_start = np.zeros(n + 1, np.int64)
+        np.cumsum(count, out=seg_start[1:])
+        n_pairs = int(seg_start[-1])
+        pair_i = np.empty(n_pairs, np.int32)
+        pair_j = np.empty(n_pairs, np.int32)
+        K.fill_pairs(state.pos, state.radius, state.active, lo, 1.0 / h, dims, axes,
+                     cell_start, order, self.skin, seg_start, pair_i, pair_j)
+        hist_s = np.zeros((n_pairs, 3))
+        hist_r = np.zeros((n_pairs if self.with_rolling else 1, 3))
+        if self.n_pairs and self.seg_start.shape[0] == n + 1:
+            K.transfer_history(seg_start, pair_j, perm, self.seg_start, self.pair_j,
+                               self.hist_s, self.hist_r, hist_s, hist_r, self.with_rolling)
+        self._build_walls(state, walls, perm)
+        self.pair_i, self.pair_j, self.seg_start = pair_i, pair_j, seg_start
+        self.hist_s, self.hist_r, self.n_pairs = hist_s, hist_r, n_pairs
+        self._chunk(n)
+        self.pos_ref = state.pos.copy()
+        self.wall_ref = walls.point.copy() if walls is not None else np.zeros((0, 3))
+        self.n_builds += 1
+        self._dirty = False
+
+    def _build_walls(self, state: DEState, walls: Walls | None, perm: np.ndarray) -> None:
+        if walls is None or walls.n == 0:
+            self.n_wc = 0
+            return
+        cap = max(16, self.wall_sphere.shape[0])
+        while True:
+            ws = np.empty(cap, np.int32)
+            wi = np.empty(cap, np.int32)
+            k = K.wall_candidates(state.pos, state.radius, state.active, walls.point,
+                                  walls.normal, self.skin, ws, wi)
+            if k <= cap:
+                break
+            cap = int(1.5 * k) + 16
+        hs = np.zeros((k, 3))
+        hr = np.zeros((k if self.with_rolling else 1, 3))
+        if self.n_wc:
+            K.transfer_wall_history(ws, wi, k, perm, self.wall_sphere, self.wall_id,
+                                    self.n_wc, self.wall_hist_s, self.wall_hist_r, hs, hr,
+                                    self.with_rolling)
+        self.wall_sphere, self.wall_id = ws[:k].copy(), wi[:k].copy()
+        self.wall_hist_s, self.wall_hist_r, self.n_wc = hs, hr, k
+
+    def _chunk(self, n: int) -> None:
+        if self.n_pairs == 0:
+            self.n_chunks = 1
+            self.leftover = np.zeros(0, np.int64)
+            self.chunk_pair_start = np.zeros(2, np.int64)
+            return
+        span = np.abs(self.pair_j.astype(np.int64) - self.pair_i)
+        width = int(np.quantile(span, 0.999)) + 1
+        n_ch = max(1, n // width)
+        if n_ch >= 6:
+            n_ch -= n_ch % 6  # balanced over 3 colours x 2 threads
+        self.n_chunks = n_ch
+        ci = ((self.pair_i.astype(np.int64) + 1) * n_ch - 1) // n
+        cj = ((self.pair_j.astype(np.int64) + 1) * n_ch - 1) // n
+        self.leftover = np.flatnonzero(np.abs(ci - cj) > 1).astype(np.int64)
+        starts = (np.arange(n_ch + 1, dtype=np.int64) * n) // n_ch
+        self.chunk_pair_start = self.seg_start[starts].copy()
+
+    def _set_empty(self, state: DEState, walls: Walls | None) -> None:
+        n = state.n
+        self.pair_i = np.zeros(0, np.int32)
+        self.pair_j = np.zeros(0, np.int32)
+        self.seg_start = np.zeros(n + 1, np.int64)
+        self.hist_s = np.zeros((0, 3))
+        self.hist_r = np.zeros((1, 3))
+        self.n_pairs = 0
+        self.n_wc = 0
+        self.n_chunks = 1
+        self.leftover = np.zeros(0, np.int64)
+        self.chunk_pair_start = np.zeros(2, np.int64)
+        self.pos_ref = state.pos.copy()
+        self.wall_ref = walls.point.copy() if walls is not None else np.zeros((0, 3))
+        self.n_builds += 1
+        self._dirty = False

@@ -1,0 +1,202 @@
+"""DE verification against closed forms (Dang & Meguid 2011, eqs. 4–13, 21, 27–28)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import geosim.dem as dem
+
+E = 1e7  # Pa
+R = 0.1  # m
+RHO = 2000.0
+
+
+def _mass(r=R, rho=RHO):
+    return rho * 4.0 / 3.0 * np.pi * r**3
+
+
+def test_two_sphere_collision_duration_and_no_energy_loss():
+    """Head-on collision: contact lasts π√(m*/K_n) and the speed comes back undamped."""
+    mats = dem.make_materials(E, 0.5, 30.0, RHO)
+    v0 = 0.5
+    st = dem.make_state([[0, 0, 0], [2 * R + 1e-4, 0, 0]], R, mats,
+                        vel=[[v0, 0, 0], [-v0, 0, 0]])
+    m = _mass()
+    k_n = E * R  # 2ER·2ER/(2ER + 2ER)
+    t_c = np.pi * np.sqrt(0.5 * m / k_n)
+    dt = t_c / 2000
+    sol = dem.DESolver(st, mats, dt=dt, gravity=(0, 0, 0))
+    ke0 = dem.kinetic_energy(st)
+    n_contact = 0
+    for _ in range(6000):
+        sol.step(1)
+        d = np.linalg.norm(st.pos[1] - st.pos[0])
+        n_contact += d < 2 * R
+    assert n_contact * dt == pytest.approx(t_c, rel=2e-3)
+    assert dem.kinetic_energy(st) == pytest.approx(ke0, rel=1e-3)
+    assert st.vel[0, 0] == pytest.approx(-v0, rel=1e-3)
+
+
+@pytest.mark.parametrize("e_wall", [E, 1e4 * E])
+def test_sphere_resting_on_wall_static_overlap(e_wall):
+    """Static overlap m·g/K_n, K_n = 2E_s r·2E_w r/(2E_s r + 2E_w r) (series, eq. 6a)."""
+    mats = dem.make_materials([E, e_wall], 0.5, 30.0, RHO, damping=0.3)
+    st = dem.make_state([[0, 0, R]], R, mats, material=0)
+    walls = dem.Walls([[0, 0, 0]], [[0, 0, 1]], np.zeros(3), 1)
+    sol = dem.DESolver(st, mats, walls)
+    sol.step(20000)
+    k_n = (2 * E * R) * (2 * e_wall * R) / (2 * E * R + 2 * e_wall * R)
+    overlap = R - st.pos[0, 2]
+    assert overlap == pytest.approx(_mass() * 9.81 / k_n, rel=1e-6)
+    assert walls.out_force[0, 2] == pytest.approx(-_mass() * 9.81, rel=1e-6)
+
+
+def test_cundall_damping_amplitude_ratio():
+    """Free oscillation on a wall: each half cycle shrinks the amplitude by √((1−λ)/(1+λ))."""
+    lam = 0.1
+    mats = dem.make_materials(E, 0.5, 30.0, RHO, damping=lam)
+    m = _mass()
+    k_n = E * R
+    z_eq = R - m * 9.81 / k_n
+    a0 = 0.5 * m * 9.81 / k_n  # stays in contact
+    st = dem.make_state([[0, 0, z_eq - a0]], R, mats)
+    walls = dem.Walls([[0, 0, 0]], [[0, 0, 1]], np.zeros(3), 0)
+    period = 2 * np.pi * np.sqrt(m / k_n)
+    sol = dem.DESolver(st, mats, walls, dt=period / 4000)
+    z = []
+    for _ in range(4 * 4000):
+        sol.step(1)
+        z.append(st.pos[0, 2] - z_eq)
+    z = np.array(z)
+    ext = [abs(z[k]) for k in range(1, len(z) - 1)
+           if abs(z[k]) >= abs(z[k - 1]) and abs(z[k]) >= abs(z[k + 1]) and abs(z[k]) > 1e-12]
+    ratios = np.array(ext[1:6]) / np.array(ext[0:5])
+    assert ratios == pytest.approx(np.sqrt((1 - lam) / (1 + lam)), rel=5e-3)
+
+
+def _gravity(theta_deg):
+    th = np.deg2rad(theta_deg)
+    return 9.81 * np.array([np.sin(th), 0.0, -np.cos(th)])
+
+
+@pytest.mark.parametrize("dtheta", [-0.5, 0.5, 3.0])
+def test_block_on_incline_slides_only_above_friction(dtheta):
+    """Slides iff tan θ > μ (eq. 7), then with a = g(sin θ − μ cos θ).
+
+    Four touching spheres on a wall (friction 20°, spheres 40°, strong rolling resistance so
+    they cannot roll); gravity is tilted slowly with damping (no dynamic overshoot of the
+    shear springs), then damping is switched off and the block is watched.
+    """
+    phi_wall = 20.0
+    theta = phi_wall + dtheta
+
+    def materials(damping):
+        return dem.make_materials(E, 0.5, [40.0, phi_wall], RHO, damping=damping,
+                                  rolling_stiffness=1.0, rolling_plastic=2.0)
+
+    xy = [[0, 0], [2 * R, 0], [0, 2 * R], [2 * R, 2 * R]]
+    st = dem.make_state([[x, y, R] for x, y in xy], R, materials(0.0), material=0)
+    walls = dem.Walls([[0, 0, 0]], [[0, 0, 1]], np.zeros(3), 1)
+    sol = dem.DESolver(st, materials(0.5), walls, gravity=_gravity(0.0))
+    sol.step(3000)
+    ramp_to = min(theta, phi_wall - 0.5)
+    for k in range(1, 101):
+        sol.gravity = _gravity(ramp_to * k / 100)
+        sol.step(200)
+    sol.gravity = _gravity(theta)
+    sol.materials = materials(0.0)
+    x0 = st.pos[:, 0].copy()
+    n = 20000
+    sol.step(n)
+    t = n * sol.dt
+    dx = np.mean(st.pos[:, 0] - x0)
+    th = np.deg2rad(theta)
+    mu = np.tan(np.deg2rad(phi_wall))
+    if np.tan(th) <= mu:
+        # only the elastic shear spring takes the small change of load
+        k_s = 0.5 * E * R
+        assert abs(dx) < _mass() * 9.81 / k_s
+    else:
+        a = 9.81 * (np.sin(th) - mu * np.cos(th))
+        assert dx == pytest.approx(0.5 * a * t * t, rel=0.03)
+
+
+@pytest.mark.parametrize("fraction", [0.9, 1.1])
+def test_torque_rolls_only_above_plastic_moment(fraction):
+    """Applied torque T: static with rotation T/k_r below η·r·|F_n| (eqs. 8–12), rolls above."""
+    beta, eta = 0.5, 0.3
+    mats = dem.make_materials(E, 0.5, 60.0, RHO, damping=0.3, rolling_stiffness=beta,
+                              rolling_plastic=eta)
+    st = dem.make_state([[0, 0, R]], R, mats)
+    walls = dem.Walls([[0, 0, 0]], [[0, 0, 1]], np.zeros(3), 0)
+    sol = dem.DESolver(st, mats, walls)
+    sol.step(5000)
+    m = _mass()
+    torque = fraction * eta * R * m * 9.81
+    k_s = 0.5 * E * R
+    k_r = beta * k_s * R * R
+    angle = 0.0
+    n_ramp = 10000  # applied slowly: a sudden torque would overshoot the plastic limit
+    for k in range(30000):
+        sol.update_neighbours()
+        sol.compute_forces()
+        st.torque[0, 1] += torque * min(1.0, (k + 1) / n_ramp)
+        sol.advance()
+        angle += st.angvel[0, 1] * sol.dt
+    if fraction < 1:
+        assert abs(st.angvel[0, 1]) < 1e-6
+        assert angle == pytest.approx(torque / k_r, rel=0.02)
+    else:
+        assert angle > 100 * torque / k_r
+        assert st.angvel[0, 1] > 0.1
+
+
+def _cluster(seed=0, n_side=3, squeeze=0.02):
+    rng = np.random.default_rng(seed)
+    g = np.arange(n_side) * 2 * R * (1 - squeeze)
+    pos = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T
+    pos += rng.normal(scale=1e-3 * R, size=pos.shape)
+    return pos, rng
+
+
+def test_energy_drift_undamped_at_0_9_of_stable_step():
+    """Energy drift < 1e-4 over 1e5 undamped steps at 0.9 of the stable step (eq. 21)."""
+    mats = dem.make_materials(E, 0.3, 80.0, RHO)
+    pos, rng = _cluster()
+    st = dem.make_state(pos, R * (1 + 0.01 * rng.random(len(pos))), mats,
+                        vel=rng.normal(scale=1e-3, size=pos.shape))
+    nl = dem.NeighbourList(0.2 * R)
+    nl.build(st)
+    dt = 0.9 * dem.critical_time_step(st, mats, nl)
+    sol = dem.DESolver(st, mats, dt=dt, gravity=(0, 0, 0))
+
+    def window(n=2000):
+        e = []
+        for _ in range(n):
+            sol.step(1)
+            e.append(dem.kinetic_energy(st) + dem.elastic_energy(st, mats, sol.nl))
+        return np.mean(e)
+
+    e0 = window()
+    sol.step(100_000)
+    e1 = window()
+    assert abs(e1 - e0) / e0 < 1e-4
+
+
+def test_damped_settle_kinetic_energy_decays_monotonically():
+    """A compressed cluster released with Cundall damping: windowed peak KE never grows."""
+    mats = dem.make_materials(E, 0.3, 30.0, RHO, damping=0.2)
+    pos, rng = _cluster(squeeze=0.05)
+    st = dem.make_state(pos, R, mats)
+    sol = dem.DESolver(st, mats, gravity=(0, 0, 0))
+    peaks = []
+    for _ in range(30):
+        ke = []
+        for _ in range(100):
+            sol.step(1)
+            ke.append(dem.kinetic_energy(st))
+        peaks.append(max(ke))
+    peaks = np.array(peaks[2:])
+    assert np.all(np.diff(peaks) <= 1e-12 * peaks[0])
+    assert peaks[-1] < 1e-3 * peaks[0]
