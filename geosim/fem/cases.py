@@ -189,3 +189,182 @@ def run_plate(n: int = 10, tol: float = 1e-7, damping="adaptive", t: float | Non
     ref = navier_plate_centre(a, p["t"], p["E"], p["nu"], p["q"])
     return {"value": w, "reference": ref, "error": w / ref - 1.0, "elements": model.shell.n,
             "steps": res.steps, "wall": wall, "result": res, "state": st, "model": model}
+
+
+def kirsch(r, theta, a: float, sx: float, sz: float, E: float, nu: float):
+    """Kirsch (1898) plane-strain field around a circular hole of radius a.
+
+    Far-field stresses sx (along x) and sz (along z), theta from the x axis in the x-z
+    plane, tension positive. With P = (sx + sz)/2, S = (sx - sz)/2:
+    s_rr = P (1 - a^2/r^2) + S (1 - 4 a^2/r^2 + 3 a^4/r^4) cos 2t,
+    s_tt = P (1 + a^2/r^2) - S (1 + 3 a^4/r^4) cos 2t,
+    s_rt = -S (1 + 2 a^2/r^2 - 3 a^4/r^4) sin 2t,
+    u_r = [2P ((1 - 2 nu) r + a^2/r) + 2S (r + 4 (1 - nu) a^2/r - a^4/r^3) cos 2t]/(4G),
+    u_t = -2S (r + 2 (1 - 2 nu) a^2/r + a^4/r^3) sin 2t/(4G).
+    Returns (s_rr, s_tt, s_rt, u_r, u_t).
+    """
+    G = E / (2.0 * (1.0 + nu))
+    P, S = 0.5 * (sx + sz), 0.5 * (sx - sz)
+    q2, q4 = (a / r) ** 2, (a / r) ** 4
+    c2, s2 = np.cos(2 * theta), np.sin(2 * theta)
+    srr = P * (1 - q2) + S * (1 - 4 * q2 + 3 * q4) * c2
+    stt = P * (1 + q2) - S * (1 + 3 * q4) * c2
+    srt = -S * (1 + 2 * q2 - 3 * q4) * s2
+    ur = (2 * P * ((1 - 2 * nu) * r + a * a / r) + 2 * S * (r + 4 * (1 - nu) * a * a / r
+                                                            - a**4 / r**3) * c2) / (4 * G)
+    ut = -2 * S * (r + 2 * (1 - 2 * nu) * a * a / r + a**4 / r**3) * s2 / (4 * G)
+    return srr, stt, srt, ur, ut
+
+
+def ring_mesh(n_r: int, n_t: int, a: float, R: float, dy: float):
+    """Quarter annulus a <= r <= R, 0 <= theta <= 90 deg in the x-z plane, one element in y.
+
+    Built as a structured block in (r, y, theta) mapped to (r cos t, y, r sin t), radii
+    graded geometrically. Face sets: ``wall`` (r = a), ``outer`` (r = R), ``sym_z``
+    (theta = 0, the plane z = 0), ``sym_x`` (theta = 90 deg, x = 0), ``ymin``, ``ymax``.
+    """
+    m = box_hex8((n_r, 1, n_t), (1.0, dy, 1.0))
+    s, y, t = m.nodes[:, 0], m.nodes[:, 1], m.nodes[:, 2] * np.pi / 2
+    r = a * (R / a) ** s
+    m.nodes[:] = np.column_stack([r * np.cos(t), y, r * np.sin(t)])
+    ren = {"xmin": "wall", "xmax": "outer", "zmin": "sym_z", "zmax": "sym_x"}
+    m.face_sets = {ren.get(k, k): v for k, v in m.face_sets.items()}
+    m.node_sets = {ren.get(k, k): v for k, v in m.node_sets.items()}
+    return m
+
+
+def run_kirsch(n: int = 16, integration: str = "one_point", a: float = 2.0, R: float = 10.0,
+               p: float = 100e3, K0: float = 0.5, E: float = 150e6, nu: float = 0.28,
+               tol: float = 1e-7) -> dict:
+    """Unlined circular hole, plane strain, biaxial far field sz = -p, sx = -K0 p.
+
+    The exact Kirsch traction is applied on r = R, so the finite ring has the infinite
+    plate's solution. Errors: hoop stress at the wall (element centroid values of the
+    first two rings extrapolated linearly in r to r = a) and radial wall displacement,
+    both as max |FE - exact| / max |exact| over the wall.
+    """
+    mesh = ring_mesh(n, n, a, R, dy=a * np.pi / (2 * n))
+    model = build_model(mesh, [Material(E=E, nu=nu)], integration=integration)
+    st = new_state(model)
+    sx, sz = -K0 * p, -p
+
+    def trac(pts, nrm):
+        rr = np.hypot(pts[:, 0], pts[:, 2])
+        th = np.arctan2(pts[:, 2], pts[:, 0])
+        srr, stt, srt, _, _ = kirsch(rr, th, a, sx, sz, E, nu)
+        c, s = np.cos(th), np.sin(th)
+        sxx = srr * c * c + stt * s * s - 2 * srt * s * c
+        szz = srr * s * s + stt * c * c + 2 * srt * s * c
+        sxz = (srr - stt) * s * c + srt * (c * c - s * s)
+        return np.column_stack([sxx * nrm[:, 0] + sxz * nrm[:, 2], np.zeros(len(rr)),
+                                sxz * nrm[:, 0] + szz * nrm[:, 2]])
+
+    bc = (BoundaryConditions.empty(model).fix("ymin", "y").fix("ymax", "y")
+          .fix("sym_z", "z").fix("sym_x", "x").traction("outer", trac))
+    t0 = time.perf_counter()
+    res = solve(model, st, bc, tol=tol, tol_ke=1e-12)
+    wall = time.perf_counter() - t0
+    # radial displacement on the wall
+    w = mesh.node_sets["wall"]
+    xw = mesh.nodes[w]
+    thw = np.arctan2(xw[:, 2], xw[:, 0])
+    ur = st.u[w, 0] * np.cos(thw) + st.u[w, 2] * np.sin(thw)
+    ur_ex = kirsch(a, thw, a, sx, sz, E, nu)[3]
+    err_u = float(np.abs(ur - ur_ex).max() / np.abs(ur_ex).max())
+    # hoop stress at the wall: rings 0 and 1 (element e = (i_r * 1 + 0) * n + k_t)
+    xc = mesh.nodes[mesh.hex8].mean(axis=1)
+    rc = np.hypot(xc[:, 0], xc[:, 2])
+    tc = np.arctan2(xc[:, 2], xc[:, 0])
+    sg = st.hex_stress.mean(axis=1)
+    c, s = np.cos(tc), np.sin(tc)
+    stt = sg[:, 0] * s * s + sg[:, 2] * c * c - 2 * sg[:, 5] * s * c
+    ring = np.arange(len(xc)) // n
+    i0, i1 = np.flatnonzero(ring == 0), np.flatnonzero(ring == 1)
+    slope = (stt[i1] - stt[i0]) / (rc[i1] - rc[i0])
+    stt_wall = stt[i0] + slope * (a - rc[i0])
+    stt_ex = kirsch(a, tc[i0], a, sx, sz, E, nu)[1]
+    err_s = float(np.abs(stt_wall - stt_ex).max() / np.abs(stt_ex).max())
+    return {"error": max(err_s, err_u), "error_hoop": err_s, "error_ur": err_u,
+            "elements": model.hex.n, "steps": res.steps, "wall": wall, "result": res}
+
+
+def _graded(n_fine: int, n_coarse: int, x_fine: float, x_end: float) -> np.ndarray:
+    """Coordinates: n_fine equal cells on [0, x_fine], then n_coarse cells growing
+    geometrically (first one the fine size) to x_end."""
+    h = x_fine / n_fine
+    fine = np.linspace(0.0, x_fine, n_fine + 1)
+    if n_coarse == 0:
+        return fine
+    # growth ratio g with h (g + ... + g^n) = x_end - x_fine
+    L = x_end - x_fine
+    lo, hi = 1.0 + 1e-12, 10.0
+    for _ in range(200):
+        g = 0.5 * (lo + hi)
+        s = h * g * (g**n_coarse - 1) / (g - 1)
+        lo, hi = (g, hi) if s < L else (lo, g)
+    steps = h * g ** np.arange(1, n_coarse + 1)
+    steps *= L / steps.sum()
+    return np.concatenate([fine, x_fine + np.cumsum(steps)])
+
+
+def prandtl(c: float, phi_deg: float) -> float:
+    """Prandtl (1920) bearing capacity of a smooth strip on weightless soil: q_u = c N_c.
+
+    N_c = (N_q - 1) cot(phi), N_q = exp(pi tan phi) tan^2(45 deg + phi/2); N_c = 2 + pi at
+    phi = 0.
+    """
+    if phi_deg == 0:
+        return (2.0 + math.pi) * c
+    p = math.radians(phi_deg)
+    nq = math.exp(math.pi * math.tan(p)) * math.tan(math.pi / 4 + p / 2) ** 2
+    return c * (nq - 1.0) / math.tan(p)
+
+
+def run_footing(phi: float = 0.0, c: float = 10e3, n_fine: int = 8, B: float = 2.0,
+                E: float = 10e6, nu: float = 0.3, settle: float = 0.06, n_inc: int = 24,
+                tol: float = 1e-4, damping="adaptive", ramp: int = 100,
+                integration: str = "one_point", max_steps: int = 100_000) -> dict:
+    """Smooth rigid strip footing (width B) on weightless Mohr-Coulomb ground, plane strain.
+
+    Half model: footing on 0 <= x <= B/2 at z = 0, domain 5 B wide and 3 B deep, one
+    element thick in y with rollers; associated flow (psi = phi) as Prandtl's solution
+    assumes. The footing's nodes are pushed down (horizontal motion free: smooth) in
+    ``n_inc`` equal increments to a settlement ``settle * B``; the footing pressure is the
+    reaction over the footing area. The limit load is the pressure of the last increment.
+    """
+    xs = _graded(n_fine, int(1.5 * n_fine), B / 2, 5 * B)
+    zs = _graded(n_fine, n_fine, B / 2, 3 * B)
+    nx, nz = len(xs) - 1, len(zs) - 1
+    dy = B / 2 / n_fine
+    mesh = box_hex8((nx, 1, nz), (1.0, dy, 1.0))
+    ix = np.rint(mesh.nodes[:, 0] * nx).astype(int)
+    iz = np.rint(mesh.nodes[:, 2] * nz).astype(int)
+    mesh.nodes[:, 0] = xs[ix]
+    # k = 0 is the bottom (z = -3B), k = nz the surface; fine cells at the top
+    mesh.nodes[:, 2] = -zs[nz - iz]
+    mat = Material(E=E, nu=nu, kind="mohr_coulomb", c=c, phi=phi, psi=phi)
+    model = build_model(mesh, [mat], integration=integration)
+    st = new_state(model)
+    top = np.flatnonzero(np.isclose(mesh.nodes[:, 2], 0.0))
+    foot = top[mesh.nodes[top, 0] <= B / 2 + 1e-9]
+    bc = (BoundaryConditions.empty(model).fix("ymin", "y").fix("ymax", "y").fix("xmin", "x")
+          .fix("xmax", "x").fix("zmax", "z"))
+    from geosim.fem.relaxation import Relaxation
+
+    rel = Relaxation(model, st, damping=damping)
+    pressures, settlements, steps, ok = [0.0], [0.0], 0, True
+    t0 = time.perf_counter()
+    for k in range(1, n_inc + 1):
+        bc.displace(foot, "z", -settle * B * k / n_inc)
+        r = solve(model, st, bc, tol=tol, tol_ke=1e-8, relax=rel, ramp=ramp, max_steps=max_steps)
+        steps += r.steps
+        ok = ok and r.converged
+        reac = rel.reactions(bc)[foot, 2].sum()
+        pressures.append(float(-reac / (B / 2 * dy)))
+        settlements.append(settle * B * k / n_inc)
+    wall = time.perf_counter() - t0
+    ref = prandtl(c, phi)
+    q = pressures[-1]
+    return {"value": q, "reference": ref, "error": q / ref - 1.0, "pressures": np.array(pressures),
+            "settlements": np.array(settlements), "elements": model.hex.n, "steps": steps,
+            "wall": wall, "converged": ok}
