@@ -140,6 +140,9 @@ class Domain(Strict):
     length: Positive = Field(description="extent along the tunnel axis (y), m")
     depth: Positive = Field(description="depth below the ground surface (z), m")
     material: str = Field("soil", description="name of the ground material in [materials]")
+    plane_strain: bool = Field(
+        False, description="a slice along y (rollers on its y faces) whose lining bends only "
+        "in the section plane: the checks against plane-strain closed forms")
 
 
 class Lining(Strict):

@@ -101,6 +101,30 @@ register(Case(
 ))
 
 
+# ------------------------------------------------------------------ tunnel
+
+
+def _wished_in_place(res):
+    from geosim.verify.tunnel import wished_in_place
+
+    near, t = res
+    return wished_in_place(near=near, thickness=t)
+
+
+register(Case(
+    name="tunnel_wished_in_place",
+    reference="thin ring bonded to elastic ground under in-situ stress (Einstein & Schwartz "
+              "1979 problem, no slip; derived in geosim.verify.references.lined_tunnel): "
+              "thrust and moment at the crown and spring line",
+    run=_wished_in_place,
+    quick=[(0.4, 0.1), (0.4, 0.2), (0.4, 0.4)],
+    full=[(0.8, 0.2), (0.4, 0.2), (0.2, 0.2), (0.1, 0.2), (0.2, 0.1), (0.2, 0.4)],
+    target=None,
+    tolerance=0.05,
+    tags=("fem", "shell", "tunnel"),
+))
+
+
 def passes(case: Case, resolution, error: float) -> bool | None:
     """Whether a record meets the case's tolerance (None where no tolerance applies)."""
     applies = case.target is None or _same(resolution, case.target)

@@ -1,0 +1,238 @@
+"""The coupled explicit loop: finite elements, spheres and facets in one time step (§2–3).
+
+One step of :class:`CoupledLoop` (all at the positions of step n):
+
+1. spheres: neighbour list brought up to date, sphere–sphere and wall forces;
+2. interface: facets follow the FE nodes (x = X + u), sphere–facet forces are added to the
+   spheres and, by the facets' shape functions, to an FE external-force buffer (eq. 54);
+3. FE: internal forces, adaptive mass-proportional damping (eqs. 22–24) and the
+   central-difference update with that buffer as extra load (eqs. 25–26);
+4. spheres: Cundall-damped central differences (eqs. 27–28).
+
+The time step is the minimum of the FE Gerschgorin bound (eq. 20, physical lumped mass),
+the sphere–sphere bound and the sphere–facet bound (eq. 21), times a safety factor. A
+scene with no spheres runs the FE part alone (with fictitious mass scaling, which only
+statics allows); with no elements, the DE part alone: nothing is computed that the scene
+does not need.
+
+Equilibrium: the largest of the FE out-of-balance ratio and the DE unbalanced-force ratio
+below ``force_tol``, and the total kinetic energy over its peak in the stage below
+``energy_tol``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from geosim.errors import SolverError, StabilityError
+
+
+@dataclass
+class FEPart:
+    """The finite-element side of a loop: model, state and boundary conditions."""
+
+    model: object
+    state: object
+    bc: object
+
+
+@dataclass
+class StageResult:
+    """What running one stage to equilibrium did; a stage that did not converge says so."""
+
+    converged: bool
+    steps: int
+    wall_time: float
+    force_ratio: float
+    energy_ratio: float
+    dt: float
+    message: str
+    history_step: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    history_force: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __str__(self) -> str:
+        return self.message
+
+
+class CoupledLoop:
+    """One explicit time loop over whatever the scene has: FE, DE, and their interface.
+
+    Parameters
+    ----------
+    fe : FEPart, optional
+    de : geosim.dem.solver.DESolver, optional
+    interface : geosim.interface.Interface, optional
+        Needs both ``fe`` and ``de``; its facets' node ids index the FE nodes.
+    facet_material : int
+        Row of the DE materials used by the facets (the 'Interface' parameters).
+    safety : float
+        Fraction of the smallest stable step.
+    dt : float, optional
+        User override, refused above the stable bound.
+    """
+
+    def __init__(self, fe: FEPart | None = None, de=None, interface=None,
+                 facet_material: int = 0, safety: float = 0.8, dt: float | None = None):
+        if fe is None and de is None:
+            raise SolverError("nothing to solve: the scene has neither elements nor spheres")
+        if interface is not None and (fe is None or de is None):
+            raise SolverError("an interface needs both finite elements and spheres")
+        from geosim.fem.relaxation import Relaxation
+
+        self.fe, self.de, self.interface = fe, de, interface
+        self.facet_material = facet_material
+        bounds = {}
+        if fe is not None:
+            mass = "physical" if de is not None else "fictitious"
+            probe = Relaxation(fe.model, fe.state, mass=mass)
+            bounds["finite elements (eq. 20)"] = probe.dt_crit
+            self._fe_mass = mass
+        if de is not None:
+            from geosim.dem.integrate import critical_time_step
+
+            bounds["spheres (eq. 21)"] = critical_time_step(de.state, de.materials, de.nl,
+                                                             de.walls)
+        if interface is not None:
+            from geosim.interface import interface_time_step
+
+            s = de.state
+            act = s.active
+            if act.any():
+                bounds["sphere-facet contacts (eq. 21)"] = interface_time_step(
+                    s.mass[act], s.radius[act], s.material[act], de.materials, facet_material)
+        self.bounds = bounds
+        crit = min(bounds.values())
+        if fe is not None and de is None:
+            crit = bounds["finite elements (eq. 20)"]  # fictitious mass: dt = 1 is stable
+        if dt is None:
+            dt = safety * crit if (fe is None or de is not None) else None
+        elif dt > crit:
+            which = min(bounds, key=bounds.get)
+            raise SolverError(f"time step {dt:.4g} s exceeds the stable bound {crit:.4g} s "
+                              f"set by the {which}")
+        self.dt = dt
+        if fe is not None:
+            self.relax = Relaxation(fe.model, fe.state, mass=self._fe_mass, dt=dt)
+            self.dt = self.relax.dt
+            self._f_add = np.zeros((fe.model.n_nodes, 3))
+        if de is not None:
+            de.dt = float(self.dt)
+        self._perm_seen = None
+        self.steps = 0
+
+    # ------------------------------------------------------------------ one step
+    def _forces_and_fe(self) -> tuple[float, float]:
+        """Steps 1-3: all forces at step n, and the FE update; the spheres are not moved."""
+        de, fe, itf = self.de, self.fe, self.interface
+        if de is not None:
+            if de.update_neighbours() and itf is not None:
+                perm = getattr(de.nl, "last_perm", None)
+                if perm is not None and perm is not self._perm_seen:
+                    itf.permute_spheres(perm)
+                    self._perm_seen = perm
+            de.compute_forces()
+        if fe is None:
+            return 0.0, 0.0
+        f_add = None
+        if itf is not None:
+            from geosim.interface import interface_forces
+
+            s = de.state
+            self._f_add[:] = 0.0
+            x = fe.model.mesh.nodes + fe.state.u
+            interface_forces(itf, x, fe.state.v, s.pos, s.vel, s.angvel, s.radius, s.material,
+                             s.active, de.materials, self.dt, s.force, s.torque, self._f_add)
+            f_add = self._f_add
+        info = self.relax.step(fe.bc, f_add)
+        return info.force_ratio, info.kinetic_energy
+
+    def step(self) -> tuple[float, float]:
+        """Advance one time step; return (FE force ratio or 0, FE kinetic energy or 0)."""
+        out = self._forces_and_fe()
+        if self.de is not None:
+            self.de.advance()
+        self.steps += 1
+        return out
+
+    def de_unbalanced(self) -> float:
+        """DE unbalanced-force ratio on the forces of the current step (before advancing).
+
+        YADE's measure, mean |f_i + m_i g| over the mean contact force; where the spheres
+        touch only facets (no sphere-sphere or wall contact) the mean weight stands in for
+        the mean contact force.
+        """
+        from geosim.dem.measure import unbalanced_force
+
+        de = self.de
+        ratio = unbalanced_force(de.state, de.materials, de.nl, de.walls, de.gravity)
+        if math.isfinite(ratio):
+            return ratio
+        s = de.state
+        act = s.active
+        g = np.asarray(de.gravity, float)
+        w = float(np.linalg.norm(g)) * s.mass[act]
+        if not act.any() or w.sum() == 0:
+            return 0.0 if not act.any() else math.inf
+        res = np.linalg.norm(s.force[act] + s.mass[act, None] * g, axis=1)
+        return float(res.mean() / w.mean())
+
+    # ------------------------------------------------------------------ a stage
+    def run(self, force_tol: float, energy_tol: float, max_steps: int,
+            check_every: int = 50, min_steps: int = 20,
+            progress: Callable[[int, float, float], None] | None = None,
+            stop: Callable[[int, float, float], bool] | None = None) -> StageResult:
+        """Step to equilibrium or ``max_steps``; never raises on non-convergence.
+
+        ``progress(step, force_ratio, energy_ratio)`` is called at every check;
+        ``stop(...)`` returning True ends the run there (e.g. a target reached).
+        """
+        from geosim.dem.measure import kinetic_energy
+
+        t0 = time.perf_counter()
+        ke_peak = 0.0
+        hist_k, hist_f = [], []
+        ratio = e_ratio = math.inf
+        k = 0
+        if self.fe is not None:
+            self.relax.ke_peak = 0.0
+        for k in range(1, max_steps + 1):
+            check = k % check_every == 0 or k == max_steps
+            fr, ke_fe = self._forces_and_fe()
+            de_ratio = self.de_unbalanced() if check and self.de is not None else 0.0
+            if self.de is not None:
+                self.de.advance()
+            self.steps += 1
+            if not check:
+                continue
+            ke = ke_fe + (kinetic_energy(self.de.state) if self.de is not None else 0.0)
+            if not math.isfinite(ke):
+                raise StabilityError(f"non-finite kinetic energy at step {self.steps}")
+            ke_peak = max(ke_peak, ke)
+            e_ratio = ke / ke_peak if ke_peak > 0 else 0.0
+            ratio = max(fr, de_ratio)
+            hist_k.append(k)
+            hist_f.append(ratio)
+            if progress is not None:
+                progress(k, ratio, e_ratio)
+            if k >= min_steps and self._converged(ratio, e_ratio, force_tol, energy_tol):
+                break
+            if stop is not None and stop(k, ratio, e_ratio):
+                break
+        wall = time.perf_counter() - t0
+        ok = self._converged(ratio, e_ratio, force_tol, energy_tol)
+        msg = (f"{'converged' if ok else 'NOT converged'} after {k} steps in {wall:.3g} s "
+               f"(dt = {self.dt:.3g} s): unbalanced-force ratio {ratio:.3g} "
+               f"(tol {force_tol:g}), kinetic-energy ratio {e_ratio:.3g} (tol {energy_tol:g})")
+        return StageResult(ok, k, wall, float(ratio), float(e_ratio), float(self.dt), msg,
+                           np.asarray(hist_k, np.int64), np.asarray(hist_f))
+
+    @staticmethod
+    def _converged(ratio: float, e_ratio: float, force_tol: float, energy_tol: float) -> bool:
+        """Both ratios below tolerance; a system already in balance to a thousandth of the
+        force tolerance is at rest whatever its (round-off) kinetic-energy ratio."""
+        return ratio < force_tol and (e_ratio < energy_tol or ratio < 1e-3 * force_tol)

@@ -1,0 +1,268 @@
+"""The staged tunnel (the paper's section 5) on the finite-element side.
+
+Stages, each run to equilibrium by :class:`~geosim.solver.loop.CoupledLoop`:
+
+``initial``  geostatic stresses σv = ρ g |z|, σh = K0 σv in every element (or a uniform
+             field for the wished-in-place check), the lining inactive; the small
+             displacements of this equilibrium are then reset to zero.
+``excavate`` the tunnel core is switched off; ``relax`` lets the wall move under the
+             released stresses until the volume loss reaches its target (then the wall
+             is held there) or equilibrium comes first (the results say how far it got);
+             ``contraction`` prescribes the uniform radial contraction of the target;
+             ``stress_release`` keeps (1 − release) of the core's support on the wall;
+             ``wished_in_place`` installs the lining as the core goes.
+``line``     the Belytschko–Tsay lining is switched on, stress-free at the wall's
+             current displacement.
+
+Boundaries: rollers on the vertical sides (smooth rigid), the bottom fixed (rough rigid),
+as the paper's section 5.1.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from geosim.errors import ConfigError
+from geosim.scene.model import ExcavateStage, InitialStage, LineStage, TunnelScene
+from geosim.solver.loop import CoupledLoop, FEPart, StageResult
+
+
+@dataclass
+class StageRecord:
+    """What a stage did, for the results file."""
+
+    name: str
+    kind: str
+    result: StageResult
+    notes: dict = field(default_factory=dict)
+
+
+@dataclass
+class TunnelModel:
+    scene: TunnelScene
+    mesh: object
+    fe: FEPart
+    gravity: float
+    wall_rings: list  # per axial ring of wall nodes: node ids sorted by angle
+    core: np.ndarray
+    records: list = field(default_factory=list)
+
+
+def _fe_material(mat):
+    from geosim.fem.materials import Material
+
+    if mat.model == "elastic":
+        return Material(E=mat.young, nu=mat.poisson, rho=mat.density)
+    return Material(E=mat.young, nu=mat.poisson, rho=mat.density, kind="mohr_coulomb",
+                    c=mat.cohesion, phi=mat.friction, psi=mat.dilatancy,
+                    **({"tension": mat.tension_cutoff} if mat.tension_cutoff is not None else {}))
+
+
+def build_tunnel(scene: TunnelScene, mesh=None) -> TunnelModel:
+    """The FE model of a tunnel scene: soil hexes (core included), lining shells off."""
+    from geosim.fem.model import build_model, new_state, set_active
+    from geosim.mesh.build import build_mesh
+
+    mesh = build_mesh(scene) if mesh is None else mesh
+    soil = _fe_material(scene.materials[scene.domain.material])
+    lining = _fe_material(scene.materials[scene.tunnel.lining.material])
+    integration = "one_point" if scene.solver.integration == "reduced" else "full"
+    model = build_model(mesh, [soil, lining], hex_material=0, shell_material=1,
+                        shell_thickness=scene.tunnel.lining.thickness, integration=integration)
+    set_active(model, shell_active=np.zeros(len(mesh.quad4), bool))
+    state = new_state(model)
+    fe = FEPart(model, state, None)
+    tm = TunnelModel(scene, mesh, fe, scene.solver.gravity, _wall_rings(mesh, scene),
+                     mesh.cell_sets["tunnel_core"])
+    return tm
+
+
+def _wall_rings(mesh, scene: TunnelScene) -> list:
+    nodes = mesh.node_sets["tunnel_wall"]
+    y = np.round(mesh.nodes[nodes, 1], 9)
+    zc = -scene.tunnel.axis_depth
+    rings = []
+    for yy in np.unique(y):
+        ids = nodes[y == yy]
+        ang = np.arctan2(mesh.nodes[ids, 0], mesh.nodes[ids, 2] - zc)
+        rings.append(ids[np.argsort(ang)])
+    return rings
+
+
+def boundary_conditions(tm: TunnelModel, gravity: bool = True):
+    """Rollers on the sides, fixed bottom, and the weight of the active elements.
+
+    Without gravity (the wished-in-place check), the uniform vertical stress of the initial
+    stage is held at the ground surface by a surcharge of the same value.
+    """
+    from geosim.fem.bc import BoundaryConditions
+
+    bc = (BoundaryConditions.empty(tm.fe.model).fix("side_xmin", "x").fix("side_xmax", "x")
+          .fix("side_ymin", "y").fix("side_ymax", "y").fix("bottom", "xyz"))
+    if gravity and tm.gravity > 0:
+        bc = bc.gravity((0.0, 0.0, -tm.gravity))
+    surcharge = getattr(tm, "surcharge", 0.0)
+    if surcharge:
+        bc = bc.pressure("ground_surface", surcharge)
+    if tm.scene.domain.plane_strain:
+        # Plane strain: no bending along the axis. The shell rotations about x and z (about
+        # the hoop tangent, and the drilling one) are held, the in-section rotation about y
+        # is free; without this a one-element slice bends anticlastically, with the
+        # plane-stress stiffness E t^3/12 instead of E t^3/(12 (1 - nu^2)).
+        bc = bc.fix_rotation(tm.mesh.node_sets["tunnel_wall"], "xz")
+    return bc
+
+
+def volume_loss(tm: TunnelModel) -> float:
+    """Mean over the wall rings of 1 − A/A0 (A: area enclosed by the displaced ring)."""
+    x0 = tm.mesh.nodes
+    u = tm.fe.state.u
+    losses = []
+    for ids in tm.wall_rings:
+        a0 = _area(x0[ids, 0], x0[ids, 2])
+        a = _area(x0[ids, 0] + u[ids, 0], x0[ids, 2] + u[ids, 2])
+        losses.append(1.0 - a / a0)
+    return float(np.mean(losses))
+
+
+def _area(x, z) -> float:
+    return 0.5 * abs(float(np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1))))
+
+
+def _loop(tm: TunnelModel) -> CoupledLoop:
+    return CoupledLoop(fe=tm.fe, safety=tm.scene.solver.safety)
+
+
+def _run(tm: TunnelModel, loop: CoupledLoop, stage, progress, stop=None) -> StageResult:
+    s = tm.scene.solver
+    return loop.run(s.force_tolerance, s.energy_tolerance, stage.max_steps or s.max_steps,
+                    progress=progress, stop=stop)
+
+
+def stage_initial(tm: TunnelModel, stage: InitialStage, progress=None) -> StageRecord:
+    from geosim.fem.model import geostatic_stress, set_initial_stress
+
+    model, state = tm.fe.model, tm.fe.state
+    if stage.uniform_stress is not None:
+        sv = -stage.uniform_stress
+        sigma = np.array([stage.k0 * sv, stage.k0 * sv, sv, 0.0, 0.0, 0.0])
+        gravity = False
+        tm.surcharge = stage.uniform_stress
+    else:
+        sigma = geostatic_stress(model, stage.k0, g=tm.gravity)
+        gravity = True
+    tm.gravity_on = gravity
+    set_initial_stress(model, state, sigma)
+    tm.fe.bc = boundary_conditions(tm, gravity)
+    res = _run(tm, _loop(tm), stage, progress)
+    umax = float(np.abs(state.u).max())
+    state.u[:] = 0.0
+    state.v[:] = 0.0
+    state.hex_strain[:] = 0.0  # strains count from the geostatic state
+    return StageRecord(stage.name or "initial", "initial", res,
+                       {"max_displacement_reset_m": umax})
+
+
+def activate_lining(tm: TunnelModel, mask=None) -> None:
+    """Switch the lining on, stress-free at the wall's current displacement.
+
+    The shells measure strain from the total displacement; evaluating their forces once and
+    then restoring their (zero) stresses stores the current strain as the reference, so the
+    lining carries only what the ground does after it is installed.
+    """
+    from geosim.fem.model import internal_forces, set_active
+
+    model, state = tm.fe.model, tm.fe.state
+    mask = np.ones(len(tm.mesh.quad4), bool) if mask is None else mask
+    set_active(model, shell_active=mask)
+    keep = state.shell_stress.copy()
+    f = np.zeros((model.n_nodes, 3))
+    m = np.zeros((model.n_rot, 3))
+    internal_forces(model, state, f, m)
+    state.shell_stress[:] = keep
+
+
+def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> StageRecord:
+    from geosim.fem.model import internal_forces, set_active
+
+    model, state = tm.fe.model, tm.fe.state
+    active = model.hex_active.copy()
+    active[tm.core] = False
+    set_active(model, hex_active=active)
+    gravity = getattr(tm, "gravity_on", True)
+    bc = boundary_conditions(tm, gravity)
+    notes = {"method": stage.method, "volume_loss_target": stage.volume_loss}
+    wall = np.unique(np.concatenate(tm.wall_rings))
+    if stage.method == "wished_in_place":
+        activate_lining(tm)
+    if stage.method == "stress_release":
+        f = np.zeros((model.n_nodes, 3))
+        m = np.zeros((model.n_rot, 3))
+        internal_forces(model, state, f, m)
+        support = np.zeros_like(f)
+        support[wall] = (f - bc.f_ext)[wall]  # what the core supplied to hold the wall
+        bc.f_ext += (1.0 - stage.release) * support
+    if stage.method == "contraction":
+        r = tm.scene.tunnel.diameter / 2
+        delta = r * (1.0 - math.sqrt(1.0 - stage.volume_loss))
+        x = tm.mesh.nodes[wall]
+        radial = np.column_stack([x[:, 0], np.zeros(len(x)), x[:, 2] + tm.scene.tunnel.axis_depth])
+        radial /= np.linalg.norm(radial, axis=1)[:, None]
+        for k in (0, 2):
+            bc.fixed[wall, k] = True
+            bc.u_presc[wall, k] = -delta * radial[:, k]
+    tm.fe.bc = bc
+    loop = _loop(tm)
+    stop = None
+    if stage.method == "relax" and stage.volume_loss > 0:
+        def stop(_k, _r, _e):
+            return volume_loss(tm) >= stage.volume_loss
+    t0 = time.perf_counter()
+    res = _run(tm, loop, stage, progress, stop)
+    held = False
+    if stop is not None and volume_loss(tm) >= stage.volume_loss:
+        # Target reached: hold the wall where it is and let the ground settle round it.
+        bc.fixed[wall] = True
+        bc.u_presc[wall] = state.u[wall]
+        res2 = _run(tm, _loop(tm), stage, progress)
+        res = StageResult(res2.converged, res.steps + res2.steps, time.perf_counter() - t0,
+                          res2.force_ratio, res2.energy_ratio, res2.dt, res2.message,
+                          np.concatenate([res.history_step, res.steps + res2.history_step]),
+                          np.concatenate([res.history_force, res2.history_force]))
+        held = True
+    vl = volume_loss(tm)
+    notes.update(volume_loss_reached=vl, wall_held_at_target=held)
+    if stage.method == "relax" and not held and stage.volume_loss > 0:
+        notes["message"] = (f"relaxation alone reached a volume loss of {100 * vl:.3g} % "
+                            f"(target {100 * stage.volume_loss:g} %): use method = "
+                            "'contraction' to impose the target")
+    return StageRecord(stage.name or "excavate", "excavate", res, notes)
+
+
+def stage_line(tm: TunnelModel, stage: LineStage, progress=None) -> StageRecord:
+    """Install the lining; a wall held at its volume-loss target is released onto it."""
+    activate_lining(tm)
+    tm.fe.bc = boundary_conditions(tm, getattr(tm, "gravity_on", True))
+    res = _run(tm, _loop(tm), stage, progress)
+    return StageRecord(stage.name or "line", "line", res)
+
+
+STAGES = {"initial": stage_initial, "excavate": stage_excavate, "line": stage_line}
+
+
+def run_fe_stages(scene: TunnelScene, progress=None, on_stage=None) -> TunnelModel:
+    """Run the FE stages of a tunnel scene in order; ``on_stage(tm, record)`` after each."""
+    tm = build_tunnel(scene)
+    for st in scene.stages:
+        if st.kind not in STAGES:
+            raise ConfigError("needs the coupled FE-DE solver (a DE zone), which this run "
+                              "does not have", "stages.kind", st.kind)
+        rec = STAGES[st.kind](tm, st, progress)
+        tm.records.append(rec)
+        if on_stage is not None:
+            on_stage(tm, rec)
+    return tm
