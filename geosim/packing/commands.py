@@ -149,4 +149,58 @@ def pack_command(scene: str | Path | None, output: str | Path,
     return summary
 
 
-__all__ = ["box_porosity", "build_zone", "pack_command", "zone_parameters"]
+def calibrate_command(scene: str | Path | None, output_dir: str | Path,
+                      overrides: tuple[str, ...] = (), max_iter: int = 6,
+                      axial_strain: float | None = None, strain_rate: float | None = None
+                      ) -> dict:
+    """``geosim calibrate SCENE -o DIR``: triaxial tests and the micro-parameter search.
+
+    Writes ``DIR/triaxial_fit.png`` (best DE curve over the Mohr–Coulomb target) and
+    returns a summary: ``n_spheres``, ``porosity``, ``coordination`` (sample), ``time_s``,
+    ``best`` (micro-parameters), ``phi_peak``, ``e50``, ``poisson``, ``target`` figures,
+    ``converged``, ``tests`` (one dict per triaxial run), ``plot``.
+    """
+    from geosim.packing.calibrate import calibrate, plot_fit
+    from geosim.scene.load import load_scene
+
+    t0 = time.perf_counter()
+    sc = load_scene(scene, tuple(overrides))
+    if sc.kind != "triaxial":
+        raise ConfigError("must be a triaxial scene to calibrate", "kind", sc.kind)
+    smp, pp = sc.sample, sc.sample.particles
+    stage = next(s for s in sc.stages if s.kind == "triaxial")
+    target = sc.materials[sc.target]
+    mean_r = ((1 - smp.porosity) * smp.size**3 / (smp.n_spheres * 4 / 3 * math.pi
+                                                   * (1 + smp.radius_spread**2))) ** (1 / 3)
+    spec = SampleSpec(n_spheres=smp.n_spheres, radius_mean=mean_r,
+                      radius_spread=smp.radius_spread, porosity=smp.porosity,
+                      stress=stage.confinement, kn=pp.kn, ks_kn=pp.ks_kn, friction=pp.friction,
+                      rolling_stiffness=pp.rolling_stiffness,
+                      rolling_plastic=pp.rolling_plastic, density=pp.density,
+                      damping=pp.damping, seed=smp.seed)
+    sample = make_sample(spec)
+    cal, best = calibrate(sample, target, stage.confinement,
+                          axial_strain=axial_strain or stage.axial_strain,
+                          strain_rate=strain_rate or stage.strain_rate, max_iter=max_iter)
+    out = Path(output_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    r = cal.results[best]
+    plot = out / "triaxial_fit.png"
+    plot_fit(r, target, plot)
+    summary = {
+        "n_spheres": sample.n, "porosity": sample.porosity,
+        "coordination": sample.coordination, "time_s": time.perf_counter() - t0,
+        "best": cal.micro[best], "phi_peak": r.phi_peak, "e50": r.e50,
+        "poisson": r.poisson, "dilatancy": r.dilatancy, "converged": cal.converged,
+        "target": {"young": target.young, "poisson": target.poisson,
+                   "friction": target.friction, "dilatancy": target.dilatancy},
+        "tests": [{**m, "phi_peak": t.phi_peak, "e50": t.e50, "poisson": t.poisson}
+                  for m, t in zip(cal.micro, cal.results, strict=True)],
+        "plot": str(plot),
+    }
+    log.info("calibrate: %s", summary)
+    return summary
+
+
+__all__ = ["box_porosity", "build_zone", "calibrate_command", "pack_command",
+           "zone_parameters"]

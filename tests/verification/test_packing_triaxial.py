@@ -1,0 +1,50 @@
+"""Triaxial test on a DE sample: the servo holds σ3 while the axial walls compress at a
+constant rate; the Mohr–Coulomb reference curve matches its closed form."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from geosim.packing.sample import SampleSpec, make_sample
+from geosim.packing.triaxial import mohr_coulomb_curve, run_triaxial
+
+
+def test_mohr_coulomb_reference_curve():
+    # sigma1 = sigma3 Kp, Kp = (1 + sin phi)/(1 - sin phi) = 3 at phi = 30 deg: q_f = 200 kPa
+    ea = np.linspace(0, 0.02, 2001)
+    q, ev = mohr_coulomb_curve(ea, 150e6, 0.28, 30.0, 30.0, 100e3)
+    assert q.max() == pytest.approx(200e3, rel=1e-12)
+    ey = 200e3 / 150e6
+    k = np.searchsorted(ea, ey) - 1
+    assert ev[k] == pytest.approx((1 - 2 * 0.28) * ea[k])
+    # plastic flow with psi = 30 deg: d(eps_v)/d(eps_a) = 1 - N_psi = -2
+    assert (ev[-1] - ev[-2]) / (ea[-1] - ea[-2]) == pytest.approx(-2.0, rel=1e-9)
+    q0, _ = mohr_coulomb_curve(ea, 150e6, 0.28, 30.0, 0.0, 100e3, cohesion=10e3)
+    assert q0.max() == pytest.approx(200e3 + 2 * 10e3 * math.sqrt(3.0))
+
+
+@pytest.fixture(scope="module")
+def test_run():
+    s = make_sample(SampleSpec(n_spheres=300, radius_mean=0.05, radius_spread=0.2,
+                               porosity=0.45, stress=100e3, seed=3))
+    return run_triaxial(s, 100e3, axial_strain=0.02, strain_rate=0.5, record_every=25)
+
+
+def test_servo_holds_the_confinement(test_run):
+    r = test_run
+    assert r.axial_strain[-1] == pytest.approx(0.02, rel=0.01)
+    later = r.axial_strain > 0.002
+    assert np.all(np.abs(r.lateral[later] - 100e3) < 0.1 * 100e3), r.lateral[later]
+
+
+def test_deviator_and_figures_are_physical(test_run):
+    r = test_run
+    assert r.q_peak > 0.2 * 100e3  # a frictional packing carries a deviator
+    assert 10.0 < r.phi_peak < 50.0
+    assert r.e50 > 0 and np.isfinite(r.e50)
+    # near-isotropic start: the sample's servo controls the mean stress only, so a small
+    # sample starts with some anisotropy
+    assert abs(r.deviator[0]) < 0.2 * 100e3
