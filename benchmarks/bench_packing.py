@@ -6,8 +6,8 @@ Flipping: one sample (``--sample`` spheres) generated and compacted, tiled over 
 kx·ky·kz whole 2L blocks (N = 8·kx·ky·kz·n_sample, closest to the requested N), relaxed
 briefly (``--relax`` steps). The time includes the sample. Direct generation compacts all
 N spheres with the same method; it is measured at the ``--direct`` sizes and extrapolated
-to N with the fitted power law ``t = a·N^b`` (direct generation of 5e5 spheres would take hours on this machine), and the
-table says which numbers are extrapolated.
+to N with the fitted power law ``t = a·N^b`` (direct generation of 5e5 spheres would take
+hours on this machine); the table marks extrapolated numbers.
 """
 
 from __future__ import annotations
