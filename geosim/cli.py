@@ -160,7 +160,7 @@ def run(scene: str | None, output: str | None, quiet: bool, overrides: tuple[str
 
     sc = _load(scene, overrides)
     say = (lambda *_: None) if quiet else click.echo
-    result = run_scene(sc, output, say=say)
+    result = run_scene(sc, output, say=say, progress=not quiet)
     say(f"results in {result['directory']}")
 
 

@@ -1,8 +1,10 @@
 """Running a scene: the main job of ``geosim run``.
 
-This version builds and checks the mesh, writes it with its picture, the resolved scene and
-a summary. The construction stages (initial stress, excavation, lining, void) run on the
-finite-discrete element solver and are added here stage by stage as the solver lands.
+Builds and checks the mesh, writes it with its picture, the resolved scene and a summary;
+for a tunnel scene without a DE zone it runs the construction stages on the finite
+elements and writes ``results.nc``. The coupled FE-DE stages (a DE zone and its void
+stages) are not yet wired into ``geosim run``: such a scene is meshed and the summary says
+which stages did not run.
 """
 
 from __future__ import annotations
@@ -21,8 +23,41 @@ def output_directory(scene: AnyScene, output: str | Path | None) -> Path:
     return Path(output) if output is not None else Path(scene.output.directory) / scene.name
 
 
+def _run_fe_tunnel(scene, mesh, out: Path, say, progress: bool) -> list[dict]:
+    """Run the FE stages, write results.nc (atomically) and return a line per stage."""
+    from geosim.results.dataset import build_dataset, write_dataset
+    from geosim.scene.load import scene_to_toml
+    from geosim.solver.progress import StageProgress
+    from geosim.stages.record import fe_snapshot, probe_nodes, tunnel_layout
+    from geosim.stages.tunnel import STAGES, build_tunnel
+
+    tm = build_tunnel(scene, mesh)
+    layout, line = tunnel_layout(scene, mesh)
+    probes = probe_nodes(scene, mesh)
+    snaps, lines = [], []
+    for i, st in enumerate(scene.stages):
+        bar = StageProgress(f"  stage {i + 1}/{len(scene.stages)} {st.kind}",
+                            scene.solver.force_tolerance) if progress else None
+        rec = STAGES[st.kind](tm, st, bar)
+        if bar is not None:
+            bar.close()
+        tm.records.append(rec)
+        snaps.append(fe_snapshot(tm, rec, layout, line, probes))
+        r = rec.result
+        say(f"  {rec.name}: {r.message}")
+        if "message" in rec.notes:
+            say(f"    {rec.notes['message']}")
+        lines.append({"name": rec.name, "kind": rec.kind, "converged": r.converged,
+                      "steps": r.steps, "wall_time_s": r.wall_time,
+                      "unbalanced_force": r.force_ratio, **{k: v for k, v in rec.notes.items()
+                                                             if k != "message"}})
+    ds = build_dataset(layout, snaps, scene_to_toml(scene))
+    write_dataset(ds, out / "results.nc")
+    return lines
+
+
 def run_scene(scene: AnyScene, output: str | Path | None = None,
-              say: Callable[[str], None] = print) -> dict:
+              say: Callable[[str], None] = print, progress: bool = False) -> dict:
     """Mesh ``scene``, write mesh.vtu, mesh.png, scene.toml and summary.json; return the summary."""
     from geosim.geometry.summary import describe
     from geosim.mesh.build import build_mesh
@@ -51,6 +86,18 @@ def run_scene(scene: AnyScene, output: str | Path | None = None,
             plot_mesh(mesh, out / "mesh.png",
                       title=f"{scene.name}: {len(mesh.hex8):,} hex8, {len(mesh.quad4):,} shells")
             files.append("mesh.png")
+    stages_run, not_run = [], []
+    from geosim.scene.model import TunnelScene
+
+    if isinstance(scene, TunnelScene):
+        if scene.de_zone is None or not scene.de_zone.enabled:
+            stages_run = _run_fe_tunnel(scene, mesh, out, say, progress)
+            files.append("results.nc")
+        else:
+            not_run = [st.kind for st in scene.stages]
+            say("  the coupled FE-DE stages of a scene with a DE zone are not wired into "
+                "'geosim run' yet; stages not run: " + ", ".join(not_run)
+                + " (set de_zone.enabled = false and drop the void stages for the FE run)")
     summary = {
         "geosim_version": __version__,
         "scene": describe(scene, count_elements=False),
@@ -62,7 +109,8 @@ def run_scene(scene: AnyScene, output: str | Path | None = None,
             "face_sets": {k: len(v) for k, v in mesh.face_sets.items()},
             "wall_time_s": t_mesh,
         },
-        "stages_run": [],
+        "stages_run": stages_run,
+        "stages_not_run": not_run,
         "files": files + ["summary.json"],
     }
     with atomic_path(out / "summary.json") as tmp:
