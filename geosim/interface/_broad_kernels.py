@@ -67,43 +67,57 @@ def _box_dist2(px, py, pz, lo, hi):
     return dx * dx + dy * dy + dz * dz
 
 
+@njit(cache=True)
+def _one_sphere(s, pos, radius, active, skin, box_lo, box_hi, origin, inv_h, dims,
+                cell_start, cell_facets, seg_start, out_facet, fill):
+    """Candidates of sphere s (see :func:`sphere_candidates`)."""
+    if not active[s]:
+        return
+    idx = 0
+    for d in range(3):
+        c = int((pos[s, d] - origin[d]) * inv_h)
+        if pos[s, d] < origin[d] or c >= dims[d]:
+            return
+        idx = idx * dims[d] + c
+    reach = radius[s] + skin
+    reach2 = reach * reach
+    n = 0
+    base = seg_start[s]
+    for q in range(cell_start[idx], cell_start[idx + 1]):
+        f = cell_facets[q]
+        if _box_dist2(pos[s, 0], pos[s, 1], pos[s, 2], box_lo[f], box_hi[f]) <= reach2:
+            if fill:
+                out_facet[base + n] = f
+            n += 1
+    if not fill:
+        seg_start[s + 1] = n
+
+
 @njit(cache=True, parallel=True)
 def sphere_candidates(pos, radius, active, skin, box_lo, box_hi, origin, inv_h, dims,
                       cell_start, cell_facets, seg_start, out_facet, fill):
     """Count (``fill=False``: into ``seg_start[s+1]``) or write the candidate facets of each
     sphere (``fill=True``: into ``out_facet[seg_start[s]:seg_start[s+1]]``, ascending)."""
     for s in prange(pos.shape[0]):
-        if not active[s]:
-            continue
-        idx = 0
-        inside = True
-        for d in range(3):
-            c = int((pos[s, d] - origin[d]) * inv_h)
-            if pos[s, d] < origin[d] or c >= dims[d]:
-                inside = False
-            idx = idx * dims[d] + c
-        if not inside:
-            continue
-        reach = radius[s] + skin
-        reach2 = reach * reach
-        n = 0
-        base = seg_start[s]
-        for q in range(cell_start[idx], cell_start[idx + 1]):
-            f = cell_facets[q]
-            if _box_dist2(pos[s, 0], pos[s, 1], pos[s, 2], box_lo[f], box_hi[f]) <= reach2:
-                if fill:
-                    out_facet[base + n] = f
-                n += 1
-        if not fill:
-            seg_start[s + 1] = n
+        _one_sphere(s, pos, radius, active, skin, box_lo, box_hi, origin, inv_h, dims,
+                    cell_start, cell_facets, seg_start, out_facet, fill)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
+def sphere_candidates_serial(pos, radius, active, skin, box_lo, box_hi, origin, inv_h, dims,
+                             cell_start, cell_facets, seg_start, out_facet, fill):
+    """:func:`sphere_candidates` without threads, for small systems."""
+    for s in range(pos.shape[0]):
+        _one_sphere(s, pos, radius, active, skin, box_lo, box_hi, origin, inv_h, dims,
+                    cell_start, cell_facets, seg_start, out_facet, fill)
+
+
+@njit(cache=True)
 def carry_history(old_seg, old_facet, old_hs, old_hr, old_on, new_seg, new_facet,
                   new_hs, new_hr, new_on, with_rolling):
     """Copy shear/rolling history of pairs present in both lists (both sorted per sphere)."""
     n_s = min(old_seg.shape[0], new_seg.shape[0]) - 1
-    for s in prange(n_s):
+    for s in range(n_s):
         q = old_seg[s]
         q1 = old_seg[s + 1]
         for p in range(new_seg[s], new_seg[s + 1]):

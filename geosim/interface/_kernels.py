@@ -154,6 +154,130 @@ def _geometry(p, f, cx, cy, cz, r, tri, facet_edge, x, nrm, kind, fid, cpt, cnr,
     return r - dist > 0.0 and dist > -r
 
 
+@njit(cache=True)
+def _sphere_contacts(s, seg_start, cand_facet, tri, facet_edge, facet_mat, facet_active,
+                     edge_valence, node_valence, x, v, nrm,
+                     pos, vel, angvel, radius, material, sphere_active,
+                     young, ratio, tanf, beta, eta, with_rolling, dt, tol_dup,
+                     hist_s, hist_r, hist_on, kind, fid, cpt, cnr, delta, shp, weight,
+                     out_ff, out_fm, out_sphere_f, out_sphere_t):
+    """All candidate facets of sphere s; returns its number of acting contacts."""
+    n_act = 0
+    p0 = seg_start[s]
+    p1 = seg_start[s + 1]
+    r = radius[s]
+    for p in range(p0, p1):
+        f = cand_facet[p]
+        touch = False
+        if sphere_active[s] and facet_active[f]:
+            touch = _geometry(p, f, pos[s, 0], pos[s, 1], pos[s, 2], r, tri, facet_edge,
+                              x, nrm, kind, fid, cpt, cnr, delta, shp)
+        else:
+            kind[p] = 0
+            fid[p] = -1
+        weight[p] = 1.0 if touch else 0.0
+    # a genuine edge/vertex contact: every active facet at that feature reports it
+    for p in range(p0, p1):
+        if weight[p] == 0.0 or kind[p] == SURFACE:
+            continue
+        cnt = 0
+        for q in range(p0, p1):
+            if kind[q] == kind[p] and fid[q] == fid[p]:
+                cnt += 1
+        need = edge_valence[fid[p]] if kind[p] == EDGE else node_valence[fid[p]]
+        if cnt < need:
+            weight[p] = 0.0
+    # duplication number n_d (eq. 55): acting contacts at the same point
+    tol2 = (tol_dup * r) ** 2
+    for p in range(p0, p1):
+        if weight[p] == 0.0:
+            continue
+        nd = 0
+        for q in range(p0, p1):
+            if weight[q] != 0.0:
+                dx = cpt[p, 0] - cpt[q, 0]
+                dy = cpt[p, 1] - cpt[q, 1]
+                dz = cpt[p, 2] - cpt[q, 2]
+                if dx * dx + dy * dy + dz * dz <= tol2:
+                    nd += 1
+        weight[p] = 1.0 / nd
+    # a new contact continues the shear history of its duplicate, or of the nearest
+    # contact of this sphere that has just ended (sliding across an edge)
+    for p in range(p0, p1):
+        if weight[p] == 0.0 or hist_on[p] != 0:
+            continue
+        best = -1
+        bestd = r * r
+        for q in range(p0, p1):
+            if q == p or hist_on[q] == 0:
+                continue
+            dx = cpt[p, 0] - cpt[q, 0]
+            dy = cpt[p, 1] - cpt[q, 1]
+            dz = cpt[p, 2] - cpt[q, 2]
+            d2 = dx * dx + dy * dy + dz * dz
+            if weight[q] != 0.0 and d2 > tol2:
+                continue
+            if d2 < bestd:
+                bestd = d2
+                best = q
+        if best >= 0:
+            for d in range(3):
+                hist_s[p, d] = hist_s[best, d]
+                if with_rolling:
+                    hist_r[p, d] = hist_r[best, d]
+    for p in range(p0, p1):
+        w = weight[p]
+        if w == 0.0:
+            for d in range(3):
+                hist_s[p, d] = 0.0
+                out_ff[p, d] = 0.0
+                out_fm[p, d] = 0.0
+                if with_rolling:
+                    hist_r[p, d] = 0.0
+            hist_on[p] = 0
+            continue
+        n_act += 1
+        hist_on[p] = 1
+        f = cand_facet[p]
+        a = tri[f, 0]
+        b = tri[f, 1]
+        c = tri[f, 2]
+        k_n, k_s, tan_phi, k_r, eta_r = pair_parameters(
+            r, material[s], r, facet_mat[f], young, ratio, tanf, beta, eta)
+        # contact point velocity from the facet nodes (eq. 50)
+        ux = shp[p, 0] * v[a, 0] + shp[p, 1] * v[b, 0] + shp[p, 2] * v[c, 0]
+        uy = shp[p, 0] * v[a, 1] + shp[p, 1] * v[b, 1] + shp[p, 2] * v[c, 1]
+        uz = shp[p, 0] * v[a, 2] + shp[p, 1] * v[b, 2] + shp[p, 2] * v[c, 2]
+        wfx, wfy, wfz = facet_spin(x, v, a, b, c)  # eqs. 52–53
+        nx = cnr[p, 0]
+        ny = cnr[p, 1]
+        nz = cnr[p, 2]
+        arm = r - delta[p]
+        # the law's body i is the sphere, j the facet; its normal points i → j
+        fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact(
+            -nx, -ny, -nz, delta[p], arm, 0.0,
+            ux - vel[s, 0], uy - vel[s, 1], uz - vel[s, 2],
+            angvel[s, 0], angvel[s, 1], angvel[s, 2], wfx, wfy, wfz,
+            k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s, hist_r, p, with_rolling)
+        fx = w * (fn * nx + fsx)
+        fy = w * (fn * ny + fsy)
+        fz = w * (fn * nz + fsz)
+        out_sphere_f[s, 0] += fx
+        out_sphere_f[s, 1] += fy
+        out_sphere_f[s, 2] += fz
+        # torque about the centre: (x_P − x_C) × F + M_r, x_P − x_C = −arm·n (eq. 13)
+        out_sphere_t[s, 0] += w * (-arm * (ny * fsz - nz * fsy) + mrx)
+        out_sphere_t[s, 1] += w * (-arm * (nz * fsx - nx * fsz) + mry)
+        out_sphere_t[s, 2] += w * (-arm * (nx * fsy - ny * fsx) + mrz)
+        out_ff[p, 0] = -fx
+        out_ff[p, 1] = -fy
+        out_ff[p, 2] = -fz
+        out_fm[p, 0] = -w * mrx
+        out_fm[p, 1] = -w * mry
+        out_fm[p, 2] = -w * mrz
+    return n_act
+
+
 @njit(cache=True, parallel=True)
 def contact_forces(seg_start, cand_facet, tri, facet_edge, facet_mat, facet_active,
                    edge_valence, node_valence, x, v, nrm,
@@ -196,121 +320,35 @@ def contact_forces(seg_start, cand_facet, tri, facet_edge, facet_mat, facet_acti
     n_contacts : int
         Number of acting sphere–facet contacts (rows with ``weight > 0``).
     """
-    n_s = pos.shape[0]
     n_act = 0
-    for s in prange(n_s):
-        p0 = seg_start[s]
-        p1 = seg_start[s + 1]
-        r = radius[s]
-        for p in range(p0, p1):
-            f = cand_facet[p]
-            touch = False
-            if sphere_active[s] and facet_active[f]:
-                touch = _geometry(p, f, pos[s, 0], pos[s, 1], pos[s, 2], r, tri, facet_edge,
-                                  x, nrm, kind, fid, cpt, cnr, delta, shp)
-            else:
-                kind[p] = 0
-                fid[p] = -1
-            weight[p] = 1.0 if touch else 0.0
-        # a genuine edge/vertex contact: every active facet at that feature reports it
-        for p in range(p0, p1):
-            if weight[p] == 0.0 or kind[p] == SURFACE:
-                continue
-            cnt = 0
-            for q in range(p0, p1):
-                if kind[q] == kind[p] and fid[q] == fid[p]:
-                    cnt += 1
-            need = edge_valence[fid[p]] if kind[p] == EDGE else node_valence[fid[p]]
-            if cnt < need:
-                weight[p] = 0.0
-        # duplication number n_d (eq. 55): acting contacts at the same point
-        tol2 = (tol_dup * r) ** 2
-        for p in range(p0, p1):
-            if weight[p] == 0.0:
-                continue
-            nd = 0
-            for q in range(p0, p1):
-                if weight[q] != 0.0:
-                    dx = cpt[p, 0] - cpt[q, 0]
-                    dy = cpt[p, 1] - cpt[q, 1]
-                    dz = cpt[p, 2] - cpt[q, 2]
-                    if dx * dx + dy * dy + dz * dz <= tol2:
-                        nd += 1
-            weight[p] = 1.0 / nd
-        # a new contact continues the shear history of its duplicate, or of the nearest
-        # contact of this sphere that has just ended (sliding across an edge)
-        for p in range(p0, p1):
-            if weight[p] == 0.0 or hist_on[p] != 0:
-                continue
-            best = -1
-            bestd = r * r
-            for q in range(p0, p1):
-                if q == p or hist_on[q] == 0:
-                    continue
-                dx = cpt[p, 0] - cpt[q, 0]
-                dy = cpt[p, 1] - cpt[q, 1]
-                dz = cpt[p, 2] - cpt[q, 2]
-                d2 = dx * dx + dy * dy + dz * dz
-                if weight[q] != 0.0 and d2 > tol2:
-                    continue
-                if d2 < bestd:
-                    bestd = d2
-                    best = q
-            if best >= 0:
-                for d in range(3):
-                    hist_s[p, d] = hist_s[best, d]
-                    if with_rolling:
-                        hist_r[p, d] = hist_r[best, d]
-        for p in range(p0, p1):
-            w = weight[p]
-            if w == 0.0:
-                for d in range(3):
-                    hist_s[p, d] = 0.0
-                    out_ff[p, d] = 0.0
-                    out_fm[p, d] = 0.0
-                    if with_rolling:
-                        hist_r[p, d] = 0.0
-                hist_on[p] = 0
-                continue
-            n_act += 1
-            hist_on[p] = 1
-            f = cand_facet[p]
-            a = tri[f, 0]
-            b = tri[f, 1]
-            c = tri[f, 2]
-            k_n, k_s, tan_phi, k_r, eta_r = pair_parameters(
-                r, material[s], r, facet_mat[f], young, ratio, tanf, beta, eta)
-            # contact point velocity from the facet nodes (eq. 50)
-            ux = shp[p, 0] * v[a, 0] + shp[p, 1] * v[b, 0] + shp[p, 2] * v[c, 0]
-            uy = shp[p, 0] * v[a, 1] + shp[p, 1] * v[b, 1] + shp[p, 2] * v[c, 1]
-            uz = shp[p, 0] * v[a, 2] + shp[p, 1] * v[b, 2] + shp[p, 2] * v[c, 2]
-            wfx, wfy, wfz = facet_spin(x, v, a, b, c)  # eqs. 52–53
-            nx = cnr[p, 0]
-            ny = cnr[p, 1]
-            nz = cnr[p, 2]
-            arm = r - delta[p]
-            # the law's body i is the sphere, j the facet; its normal points i → j
-            fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact(
-                -nx, -ny, -nz, delta[p], arm, 0.0,
-                ux - vel[s, 0], uy - vel[s, 1], uz - vel[s, 2],
-                angvel[s, 0], angvel[s, 1], angvel[s, 2], wfx, wfy, wfz,
-                k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s, hist_r, p, with_rolling)
-            fx = w * (fn * nx + fsx)
-            fy = w * (fn * ny + fsy)
-            fz = w * (fn * nz + fsz)
-            out_sphere_f[s, 0] += fx
-            out_sphere_f[s, 1] += fy
-            out_sphere_f[s, 2] += fz
-            # torque about the centre: (x_P − x_C) × F + M_r, x_P − x_C = −arm·n (eq. 13)
-            out_sphere_t[s, 0] += w * (-arm * (ny * fsz - nz * fsy) + mrx)
-            out_sphere_t[s, 1] += w * (-arm * (nz * fsx - nx * fsz) + mry)
-            out_sphere_t[s, 2] += w * (-arm * (nx * fsy - ny * fsx) + mrz)
-            out_ff[p, 0] = -fx
-            out_ff[p, 1] = -fy
-            out_ff[p, 2] = -fz
-            out_fm[p, 0] = -w * mrx
-            out_fm[p, 1] = -w * mry
-            out_fm[p, 2] = -w * mrz
+    for s in prange(pos.shape[0]):
+        n_act += _sphere_contacts(
+            s, seg_start, cand_facet, tri, facet_edge, facet_mat, facet_active,
+            edge_valence, node_valence, x, v, nrm,
+            pos, vel, angvel, radius, material, sphere_active,
+            young, ratio, tanf, beta, eta, with_rolling, dt, tol_dup,
+            hist_s, hist_r, hist_on, kind, fid, cpt, cnr, delta, shp, weight,
+            out_ff, out_fm, out_sphere_f, out_sphere_t)
+    return n_act
+
+
+@njit(cache=True)
+def contact_forces_serial(seg_start, cand_facet, tri, facet_edge, facet_mat, facet_active,
+                   edge_valence, node_valence, x, v, nrm,
+                   pos, vel, angvel, radius, material, sphere_active,
+                   young, ratio, tanf, beta, eta, with_rolling, dt, tol_dup,
+                   hist_s, hist_r, hist_on, kind, fid, cpt, cnr, delta, shp, weight,
+                   out_ff, out_fm, out_sphere_f, out_sphere_t):
+    """:func:`contact_forces` without threads, for small systems (no launch overhead)."""
+    n_act = 0
+    for s in range(pos.shape[0]):
+        n_act += _sphere_contacts(
+            s, seg_start, cand_facet, tri, facet_edge, facet_mat, facet_active,
+            edge_valence, node_valence, x, v, nrm,
+            pos, vel, angvel, radius, material, sphere_active,
+            young, ratio, tanf, beta, eta, with_rolling, dt, tol_dup,
+            hist_s, hist_r, hist_on, kind, fid, cpt, cnr, delta, shp, weight,
+            out_ff, out_fm, out_sphere_f, out_sphere_t)
     return n_act
 
 

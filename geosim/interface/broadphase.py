@@ -16,6 +16,9 @@ from geosim.interface import _broad_kernels as K
 #: Cap on grid cells per active facet; the cell size grows until the grid fits.
 CELLS_PER_FACET = 8
 
+#: Below this many spheres the kernels run without threads (launch overhead dominates).
+PARALLEL_MIN_SPHERES = 512
+
 
 def build_candidates(tri: np.ndarray, x: np.ndarray, facet_active: np.ndarray,
                      pos: np.ndarray, radius: np.ndarray, sphere_active: np.ndarray,
@@ -68,10 +71,11 @@ def build_candidates(tri: np.ndarray, x: np.ndarray, facet_active: np.ndarray,
     fill_at = cell_start[:-1].copy()
     K.bin_facets(lo, hi, facet_active, margin, origin, 1.0 / h, dims, fill_at, cell_facets,
                  True)
-    K.sphere_candidates(pos, radius, sphere_active, skin, lo, hi, origin, 1.0 / h, dims,
-                        cell_start, cell_facets, seg_start, empty, False)
+    kernel = K.sphere_candidates if n_s >= PARALLEL_MIN_SPHERES else K.sphere_candidates_serial
+    kernel(pos, radius, sphere_active, skin, lo, hi, origin, 1.0 / h, dims, cell_start,
+           cell_facets, seg_start, empty, False)
     np.cumsum(seg_start, out=seg_start)
     cand = np.empty(int(seg_start[-1]), np.int64)
-    K.sphere_candidates(pos, radius, sphere_active, skin, lo, hi, origin, 1.0 / h, dims,
-                        cell_start, cell_facets, seg_start, cand, True)
+    kernel(pos, radius, sphere_active, skin, lo, hi, origin, 1.0 / h, dims, cell_start,
+           cell_facets, seg_start, cand, True)
     return seg_start, cand

@@ -16,7 +16,7 @@ import numpy as np
 from geosim.errors import ConfigError, StabilityError
 from geosim.interface import _broad_kernels as BK
 from geosim.interface import _kernels as K
-from geosim.interface.broadphase import build_candidates
+from geosim.interface.broadphase import PARALLEL_MIN_SPHERES, build_candidates
 from geosim.interface.facets import Facets
 
 FLOAT = np.float64
@@ -160,7 +160,9 @@ class Interface:
         if self.needs_rebuild(pos, sphere_active):
             self.build(pos, radius, sphere_active)
         fac = self.facets
-        n = K.contact_forces(
+        kernel = K.contact_forces if pos.shape[0] >= PARALLEL_MIN_SPHERES \
+            else K.contact_forces_serial
+        n = kernel(
             self.seg_start, self.cand_facet, fac.tri, fac.facet_edge, fac.material, fac.active,
             fac.edge_valence, fac.node_valence, fac.x, fac.v, fac.normal,
             pos, vel, angvel, radius, material, sphere_active,

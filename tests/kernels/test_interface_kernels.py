@@ -190,3 +190,53 @@ def test_contact_rates_of_a_sphere_on_a_quad_centre():
     # one contact split four ways: the sphere row is 2K, each quad node gets 2K/4
     np.testing.assert_allclose(lam, 2 * k / mass, rtol=1e-12)
     np.testing.assert_allclose(k_node, 2 * k / 4, rtol=1e-12)
+
+
+def test_threaded_kernels_equal_the_serial_ones():
+    # a bed of spheres over a bumpy sheet, above PARALLEL_MIN_SPHERES: the threaded broad
+    # phase and contact loop give bit-identical results to the serial ones
+    from geosim.interface import _broad_kernels as BK
+    from geosim.interface import _kernels as K
+    from geosim.interface.broadphase import PARALLEL_MIN_SPHERES, build_candidates
+
+    rng = np.random.default_rng(11)
+    n = 12
+    xs = np.linspace(0, 1, n + 1)
+    X, Y = np.meshgrid(xs, xs, indexing="ij")
+    nodes = np.column_stack([X.ravel(), Y.ravel(), 0.01 * rng.normal(size=X.size)])
+    a = (np.arange(n)[:, None] * (n + 1) + np.arange(n)[None, :]).ravel()
+    fac = build_facets(np.column_stack([a, a + n + 1, a + n + 2, a + 1]), material=1)
+    fac.update(nodes, rng.normal(size=nodes.shape))
+    n_s = PARALLEL_MIN_SPHERES + 88
+    r = rng.uniform(0.02, 0.04, n_s)
+    pos = np.column_stack([rng.uniform(0, 1, (n_s, 2)), r - rng.uniform(0, 0.02, n_s)])
+    vel, ang = rng.normal(size=(n_s, 3)), rng.normal(size=(n_s, 3))
+    seg, cand = build_candidates(fac.tri, fac.x, fac.active, pos, r, np.ones(n_s, bool), 0.01)
+    seg_serial = np.zeros_like(seg)
+    lo, hi = fac.x[fac.tri].min(axis=1), fac.x[fac.tri].max(axis=1)
+    # the serial kernel on a single all-covering cell must find the same lists
+    origin = lo.min(axis=0) - 1.0
+    dims = np.ones(3, np.int64)
+    cell_start = np.array([0, fac.n_facets], np.int64)
+    cells = np.arange(fac.n_facets, dtype=np.int64)
+    BK.sphere_candidates_serial(pos, r, np.ones(n_s, bool), 0.01, lo, hi, origin, 1e-3, dims,
+                                cell_start, cells, seg_serial, cells[:0], False)
+    np.testing.assert_array_equal(np.cumsum(seg_serial), seg)
+    results = []
+    for kernel in (K.contact_forces, K.contact_forces_serial):
+        n_c = cand.shape[0]
+        work = [np.zeros((n_c, 3)), np.zeros((n_c, 3)), np.zeros(n_c, np.int8),
+                np.zeros(n_c, np.int8), np.zeros(n_c, np.int64), np.zeros((n_c, 3)),
+                np.zeros((n_c, 3)), np.zeros(n_c), np.zeros((n_c, 3)), np.zeros(n_c),
+                np.zeros((n_c, 3)), np.zeros((n_c, 3))]
+        f, t = np.zeros((n_s, 3)), np.zeros((n_s, 3))
+        m = MATS
+        k = kernel(seg, cand, fac.tri, fac.facet_edge, fac.material, fac.active,
+                   fac.edge_valence, fac.node_valence, fac.x, fac.v, fac.normal, pos, vel, ang,
+                   r, np.zeros(n_s, np.int32), np.ones(n_s, bool), m.young, m.stiffness_ratio,
+                   m.tan_friction, m.rolling_stiffness, m.rolling_plastic, False, 1e-5, 1e-6,
+                   *work, f, t)
+        results.append((k, f, t))
+    assert results[0][0] == results[1][0] > n_s // 2
+    np.testing.assert_array_equal(results[0][1], results[1][1])
+    np.testing.assert_array_equal(results[0][2], results[1][2])

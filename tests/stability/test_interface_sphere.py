@@ -104,7 +104,7 @@ def test_fast_sphere_does_not_tunnel(safety, speed, target):
         assert np.max(ke) <= 1.03 * e0
 
 
-def _cylinder_facets(inward: bool, r_cyl=2.0, n_th=8, dth=np.radians(3.0)):
+def _cylinder_facets(inward: bool, r_cyl: float, n_th: int, dth: float):
     """Quads on a cylinder about the y axis (bottom at z = −r_cyl), facing the axis or away."""
     from geosim.interface import build_facets
 
