@@ -27,6 +27,14 @@ set_option = click.option(
 )
 
 
+def _scene_help(f):
+    """Append the SCENE argument's explanation to a command's docstring (before click reads it)."""
+    import inspect
+
+    f.__doc__ = inspect.cleandoc(f.__doc__ or "") + "\n\n" + SCENE_HELP
+    return f
+
+
 class _Group(click.Group):
     """Turns a GeosimError into one line on stderr and exit status 2 (no traceback)."""
 
@@ -70,6 +78,7 @@ def _load(scene, overrides):
 @main.command()
 @click.argument("scene", required=False)
 @set_option
+@_scene_help
 def check(scene: str | None, overrides: tuple[str, ...]) -> None:
     """Validate SCENE and print a short summary.
 
@@ -96,8 +105,6 @@ def check(scene: str | None, overrides: tuple[str, ...]) -> None:
         click.echo(f"    {i}. {st}")
 
 
-check.help += "\n\n" + SCENE_HELP
-
 
 @main.command()
 @click.argument("scene", required=False)
@@ -106,6 +113,7 @@ check.help += "\n\n" + SCENE_HELP
 @click.option("--png", type=click.Path(dir_okay=False), default=None,
               help="Also write an off-screen picture of the mesh to this PNG file.")
 @set_option
+@_scene_help
 def mesh(scene: str | None, output: str, png: str | None, overrides: tuple[str, ...]) -> None:
     """Mesh SCENE with 8-node hexahedra (and quad4 shells) and write it as VTU.
 
@@ -138,8 +146,6 @@ def mesh(scene: str | None, output: str, png: str | None, overrides: tuple[str, 
         click.echo(f"wrote {png}")
 
 
-mesh.help += "\n\n" + SCENE_HELP
-
 
 @main.command()
 @click.argument("scene", required=False)
@@ -148,6 +154,7 @@ mesh.help += "\n\n" + SCENE_HELP
                    "scene, i.e. out/<name>).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
 @set_option
+@_scene_help
 def run(scene: str | None, output: str | None, quiet: bool, overrides: tuple[str, ...]) -> None:
     """Run SCENE: the main job (the built-in tunnel_quick scene when none is given).
 
@@ -164,7 +171,75 @@ def run(scene: str | None, output: str | None, quiet: bool, overrides: tuple[str
     say(f"results in {result['directory']}")
 
 
-run.help += "\n\n" + SCENE_HELP
+
+@main.command()
+@click.argument("scene", required=False)
+@click.option("-o", "--output", "output", type=click.Path(dir_okay=False), default="packing.nc",
+              show_default=True, help="Packing file to write (netCDF: position, radius, subzone).")
+@click.option("--sample-spheres", type=click.IntRange(min=50), default=2000, show_default=True,
+              help="Spheres in the initial sample of each radius class.")
+@click.option("--relax-steps", type=click.IntRange(min=0), default=400, show_default=True,
+              help="Steps of relaxation after flipping, so the seams carry stress (0: none).")
+@set_option
+@_scene_help
+def pack(scene: str | None, output: str, sample_spheres: int, relax_steps: int,
+         overrides: tuple[str, ...]) -> None:
+    """Build the DE packing of SCENE's DE zone by the flipping algorithm.
+
+    One small sample per radius class is generated and compacted to the zone's porosity
+    under the geostatic mean stress of its depth, mirrored across its three axes into a
+    block whose faces match, tiled over the zone, trimmed to it (the tunnel core excluded)
+    and briefly relaxed. The result is cached by its generating parameters, so a rerun with
+    the same scene reuses it. Prints the number of spheres, the porosity, the mean
+    coordination number and the time taken.
+
+    """
+    from geosim.packing.commands import pack_command
+
+    out = pack_command(scene, output, tuple(overrides), sample_spheres=sample_spheres,
+                       relax_steps=relax_steps)
+    click.echo(f"{out['n_spheres']:,} spheres, porosity {out['porosity']:.3f}, mean "
+               f"coordination {out['coordination']:.2f}, {out['time_s']:.1f} s"
+               + (" (from the cache)" if out["cache_hit"] else ""))
+    for c in out["per_class"]:
+        click.echo(f"  {c['name']}: {c['spheres']:,} spheres")
+    click.echo(f"wrote {out['output']}")
+
+
+
+@main.command()
+@click.argument("scene", required=False, default="triaxial")
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False), default="calibration",
+              show_default=True, help="Folder for triaxial_fit.png and calibration.json.")
+@click.option("--max-iter", type=click.IntRange(min=1), default=6, show_default=True,
+              help="Triaxial tests the micro-parameter search may run.")
+@set_option
+def calibrate(scene: str, output: str, max_iter: int, overrides: tuple[str, ...]) -> None:
+    """Calibrate the DE micro-parameters of a triaxial SCENE against its target soil.
+
+    A DE sample between six servo-controlled walls is confined isotropically, then
+    compressed at a constant axial strain rate; the deviator stress and volumetric strain
+    are recorded against the axial strain. The search adjusts the contact stiffness, the
+    stiffness ratio, friction and rolling resistance so that the peak friction angle and
+    the secant modulus at half the peak match the target Mohr-Coulomb material. Writes the
+    fit (DE curve over the Mohr-Coulomb curve) as a PNG. SCENE defaults to the built-in
+    triaxial scene.
+    """
+    import json
+    from pathlib import Path
+
+    from geosim.packing.commands import calibrate_command
+
+    out = calibrate_command(scene, output, tuple(overrides), max_iter=max_iter)
+    click.echo(f"sample: {out['n_spheres']:,} spheres, porosity {out['porosity']:.3f}, "
+               f"coordination {out['coordination']:.2f}")
+    t = out["target"]
+    click.echo(f"best fit: peak friction angle {out['phi_peak']:.1f} deg (target "
+               f"{t['friction']:g}), E50 {out['e50'] / 1e6:.1f} MPa (target "
+               f"{t['young'] / 1e6:g}); {'converged' if out['converged'] else 'NOT converged'}"
+               f" after {len(out['tests'])} tests in {out['time_s']:.0f} s")
+    Path(output, "calibration.json").write_text(json.dumps(out, indent=2, default=str) + "\n")
+    click.echo(f"wrote {out['plot']}")
 
 
 @main.command()

@@ -34,7 +34,7 @@ def test_help_is_fast_and_lists_the_commands():
     assert probe.stdout.strip() == "[]"
 
 
-@pytest.mark.parametrize("cmd", ["check", "mesh", "run"])
+@pytest.mark.parametrize("cmd", ["check", "mesh", "run", "pack"])
 def test_every_command_explains_its_options(runner, cmd):
     res = runner.invoke(main, [cmd, "--help"])
     assert res.exit_code == 0
@@ -95,3 +95,23 @@ def test_run_default_scene_writes_results(runner, tmp_path):
         assert (tmp_path / "run" / f).exists()
     quiet = runner.invoke(main, ["run", "-q", "-o", str(tmp_path / "run2")])
     assert quiet.exit_code == 0 and quiet.output == ""
+
+
+def test_pack_writes_a_packing_and_reuses_it(runner, tmp_path):
+    import xarray as xr
+
+    out = tmp_path / "p.nc"
+    args = ["pack", "tunnel_quick", "-o", str(out), "--sample-spheres", "300",
+            "--relax-steps", "0", "--set", "de_zone.porosity=0.45"]
+    res = runner.invoke(main, args)
+    assert res.exit_code == 0, res.output
+    assert "spheres, porosity" in res.output and "coordination" in res.output
+    ds = xr.open_dataset(out)
+    assert ds.sizes["particle"] > 100 and (ds["radius"] > 0).all()
+    again = runner.invoke(main, args)
+    assert again.exit_code == 0 and "(from the cache)" in again.output
+
+
+def test_calibrate_rejects_a_non_triaxial_scene(runner, tmp_path):
+    res = runner.invoke(main, ["calibrate", "tunnel_quick", "-o", str(tmp_path / "c")])
+    assert res.exit_code == 2 and "kind" in res.output
