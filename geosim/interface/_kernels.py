@@ -90,6 +90,14 @@ def _geometry(p, f, cx, cy, cz, r, tri, facet_edge, x, nrm, kind, fid, cpt, cnr,
     a = tri[f, 0]
     b = tri[f, 1]
     c = tri[f, 2]
+    # |gap to the facet plane| >= R (eqs. 34–35): no feature of this facet is within R, and
+    # both the smoothed distance and any edge/vertex distance are at least |g|
+    fx_, fy_, fz_, area2 = facet_normal(x, a, b, c)
+    g = fx_ * (cx - x[a, 0]) + fy_ * (cy - x[a, 1]) + fz_ * (cz - x[a, 2])
+    if area2 == 0.0 or not abs(g) < r:
+        kind[p] = 0
+        fid[p] = -1
+        return False
     z1, z2, t = smoothed_projection(x, nrm, a, b, c, cx, cy, cz)
     n0 = 1.0 - z1 - z2
     n1 = z1

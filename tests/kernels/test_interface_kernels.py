@@ -240,3 +240,26 @@ def test_threaded_kernels_equal_the_serial_ones():
     assert results[0][0] == results[1][0] > n_s // 2
     np.testing.assert_array_equal(results[0][1], results[1][1])
     np.testing.assert_array_equal(results[0][2], results[1][2])
+
+
+def test_permuting_spheres_keeps_their_shear_history():
+    nodes = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    pos = np.array([[0.2, 0.3, R - 0.001], [0.7, 0.6, R - 0.002], [0.4, 0.8, R - 0.0015]])
+    vel = np.array([[0.1, 0, 0], [0, -0.2, 0], [0.05, 0.05, 0]])
+
+    def run(order, permute_after=None):
+        fac = build_facets([[0, 1, 2, 3]], material=1)
+        itf = Interface(fac, skin=0.05)
+        p, v = pos[order].copy(), vel[order].copy()
+        for k in range(6):
+            if k == 3 and permute_after is not None:
+                itf.permute_spheres(permute_after)
+                p, v = p[permute_after], v[permute_after]
+            f = np.zeros((3, 3))
+            interface_forces(itf, nodes, 0 * nodes, p, v, np.zeros((3, 3)), np.full(3, R),
+                             np.zeros(3, np.int32), np.ones(3, bool), MATS, 1e-4, f,
+                             np.zeros((3, 3)), np.zeros_like(nodes))
+        return f
+
+    perm = np.array([2, 0, 1])
+    np.testing.assert_allclose(run(np.arange(3), perm), run(np.arange(3))[perm], rtol=1e-12)
