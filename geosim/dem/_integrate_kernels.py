@@ -104,36 +104,46 @@ def leapfrog_serial(pos, vel, angvel, force, torque, mass, inertia, material, ac
     return _status(out_block, n_blocks)
 
 
+@njit(cache=True, inline="always")
+def _rho(k_n, k_s, m, inertia, r):
+    """Largest mass-normalised stiffness one contact spring puts on one body."""
+    return max(k_n / m, k_s * (1.0 / m + r * r / inertia))
+
+
 @njit(cache=True)
 def gerschgorin_rates(radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
                       pair_i, pair_j, wall_sphere, wall_id, n_wc, wall_mat, out_rate):
-    """Per-sphere upper bound of the largest eigenvalue of M⁻¹K (eqs. 19, 21).
+    """Per-sphere upper bound of the largest eigenvalue of M⁻¹K (eqs. 19–21).
 
-    Row sums (block Gerschgorin) over the candidate contacts: translation
-    ``Σ_c 2·max(K_n, K_s)/m_i`` (a wall contact counts once, the wall does not move),
-    rotation ``Σ_c 2·(K_s·r_i² + k_r)/I_i``. ``out_rate`` (n,) gets ``λ_i`` in 1/s².
+    Block Gerschgorin on ``M^-1/2 K M^-1/2`` with one 6×6 block (translation, rotation)
+    per sphere. A contact maps the dofs of body b to the relative displacement at the
+    contact point through ``S_b = [I/√m_b, −a_b[n]×/√I_b]``, so its diagonal block has norm
+    ``ρ_b = max(K_n/m_b, K_s(1/m_b + a_b²/I_b))`` and its off-diagonal block at most
+    ``√(ρ_i ρ_j)``; the rolling spring adds ``k_r/I_i + k_r/√(I_i I_j)``. With ``a_b ≤ r_b``:
+
+    ``λ_i ≤ Σ_c (ρ_i + √(ρ_i ρ_j)) + Σ_c k_r (1/I_i + 1/√(I_i I_j))``;
+    a wall contributes its diagonal terms only. Two spheres on a normal spring give the
+    exact ``2K_n/m``. ``out_rate`` (n,) receives ``λ_i`` (1/s²).
     """
     n = radius.shape[0]
     out_rate[:] = 0.0
-    tr = out_rate.copy()
-    ro = out_rate.copy()
     for p in range(pair_i.shape[0]):
         i = pair_i[p]
         j = pair_j[p]
         k_n, k_s, _t, k_r, _e = pair_parameters(radius[i], material[i], radius[j], material[j],
                                                 young, ratio, tanf, beta, eta)
-        k = 2.0 * max(k_n, k_s)
-        tr[i] += k
-        tr[j] += k
-        ro[i] += 2.0 * (k_s * radius[i] ** 2 + k_r)
-        ro[j] += 2.0 * (k_s * radius[j] ** 2 + k_r)
+        rho_i = _rho(k_n, k_s, mass[i], inertia[i], radius[i])
+        rho_j = _rho(k_n, k_s, mass[j], inertia[j], radius[j])
+        cross = math.sqrt(rho_i * rho_j)
+        rcross = k_r / math.sqrt(inertia[i] * inertia[j])
+        out_rate[i] += rho_i + cross + k_r / inertia[i] + rcross
+        out_rate[j] += rho_j + cross + k_r / inertia[j] + rcross
     for p in range(n_wc):
         i = wall_sphere[p]
         k_n, k_s, _t, k_r, _e = pair_parameters(radius[i], material[i], radius[i],
                                                 wall_mat[wall_id[p]], young, ratio, tanf,
                                                 beta, eta)
-        tr[i] += max(k_n, k_s)
-        ro[i] += k_s * radius[i] ** 2 + k_r
+        out_rate[i] += _rho(k_n, k_s, mass[i], inertia[i], radius[i]) + k_r / inertia[i]
     for i in range(n):
-        if active[i]:
-            out_rate[i] = max(tr[i] / mass[i], ro[i] / inertia[i])
+        if not active[i]:
+            out_rate[i] = 0.0

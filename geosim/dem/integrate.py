@@ -45,10 +45,10 @@ def critical_time_step(state: DEState, materials: Materials, nl: NeighbourList |
     """Stable central-difference step ``Δt_crit = 2/√λ_max`` (eqs. 19, 21).
 
     With a neighbour list, ``λ_max`` is bounded by block Gerschgorin row sums over every
-    candidate contact (translation ``Σ 2·max(K_n, K_s)/m_i``, rotation
-    ``Σ 2·(K_s·r_i² + k_r)/I_i``); two equal spheres on a spring give the exact
-    ``2·√(m*/K_n)`` and a sphere on a wall ``2·√(m/K_n)``. Without one, each sphere is
-    assumed to touch ``coordination`` copies of itself.
+    candidate contact, translation and rotation together (see
+    ``_integrate_kernels.gerschgorin_rates``); two equal spheres on a normal spring give
+    the exact ``2·√(m*/K_n)`` and a sphere on a wall ``2·√(m/K_n)``. Without one, each
+    sphere is assumed to touch ``coordination`` copies of itself.
 
     Returns
     -------
@@ -61,10 +61,9 @@ def critical_time_step(state: DEState, materials: Materials, nl: NeighbourList |
     if nl is None:
         kn = 0.5 * 2.0 * m.young[state.material] * state.radius  # like sphere in series
         ks = m.stiffness_ratio[state.material] * kn
-        lam_t = coordination * 2.0 * np.maximum(kn, ks) / state.mass
         kr = m.rolling_stiffness[state.material] * ks * state.radius**2
-        lam_r = coordination * 2.0 * (ks * state.radius**2 + kr) / state.inertia
-        lam = np.max(np.maximum(lam_t, lam_r)[act])
+        rho = np.maximum(kn / state.mass, ks * (1 / state.mass + state.radius**2 / state.inertia))
+        lam = np.max((coordination * 2.0 * (rho + kr / state.inertia))[act])
     else:
         rate = np.zeros(state.n)
         ws = nl.wall_sphere if walls is not None else nl.wall_sphere[:0]

@@ -138,7 +138,7 @@ class NeighbourList:
         perm = np.arange(n, dtype=np.int64)
         reorder = self.sort_every > 0 and self.n_builds % self.sort_every == 0
         if reorder and not np.array_equal(order, perm):
-            perm = order
+            perm = order.copy()
             state.permute(perm)
             self.last_perm = perm
             K.bin_spheres(state.pos, state.active, lo, 1.0 / h, dims, axes, cell,

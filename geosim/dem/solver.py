@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from geosim.dem._loop_kernels import LOOP_NONFINITE, LOOP_REBUILD, run_steps
 from geosim.dem.contact import add_sphere_forces, add_wall_forces
 from geosim.dem.integrate import check_time_step, critical_time_step, integrate
 from geosim.dem.measure import kinetic_energy, unbalanced_force
-from geosim.dem._loop_kernels import LOOP_NONFINITE, LOOP_REBUILD, run_steps
 from geosim.dem.neighbours import N_BLOCKS, NeighbourList
 from geosim.dem.state import DEState, Materials
 from geosim.dem.walls import Walls

@@ -152,51 +152,71 @@ def test_torque_rolls_only_above_plastic_moment(fraction):
         assert st.angvel[0, 1] > 0.1
 
 
-def _cluster(seed=0, n_side=3, squeeze=0.02):
+def _confined_cluster(squeeze, seed=0, n_side=3, noise=1e-3):
+    """A 3×3×3 lattice of equal spheres squeezed by ``squeeze·2R`` and by six walls."""
     rng = np.random.default_rng(seed)
     g = np.arange(n_side) * 2 * R * (1 - squeeze)
     pos = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T
-    pos += rng.normal(scale=1e-3 * R, size=pos.shape)
-    return pos, rng
+    gap = R * (1 - 2 * squeeze)  # wall overlap = sphere overlap: the lattice is in equilibrium
+    walls = dem.box_walls(np.full(3, -gap), np.full(3, g[-1] + gap))
+    pos = pos + rng.normal(scale=noise * R, size=pos.shape)
+    return pos, walls, rng
 
 
 def test_energy_drift_undamped_at_0_9_of_stable_step():
-    """Energy drift < 1e-4 over 1e5 undamped steps at 0.9 of the stable step (eq. 21)."""
-    mats = dem.make_materials(E, 0.3, 80.0, RHO)
-    pos, rng = _cluster()
-    st = dem.make_state(pos, R * (1 + 0.01 * rng.random(len(pos))), mats,
-                        vel=rng.normal(scale=1e-3, size=pos.shape))
-    nl = dem.NeighbourList(0.2 * R)
-    nl.build(st)
-    dt = 0.9 * dem.critical_time_step(st, mats, nl)
-    sol = dem.DESolver(st, mats, dt=dt, gravity=(0, 0, 0))
+    """Energy drift < 1e-4 over 1e5 undamped steps at 0.9 of the stable step (eq. 21).
 
-    def window(n=2000):
-        e = []
-        for _ in range(n):
-            sol.step(1)
-            e.append(dem.kinetic_energy(st) + dem.elastic_energy(st, mats, sol.nl))
-        return np.mean(e)
+    Confined lattice, all contacts closed throughout, friction high enough that no contact
+    slides: the discrete system is conservative. The energy of the leapfrog scheme at step
+    n is ``½ Σ m v_{n-½}·v_{n+½} + ½ Σ I ω_{n-½}·ω_{n+½} + U(x_n)``, which the scheme
+    conserves exactly for linear springs (the half-step kinetic energy alone oscillates by
+    a factor up to 1/(1 − (ωΔt/2)²) at this step). Oscillations are small (1e-5 m): the
+    incremental shear spring rotated with the contact (eq. 4b) is not exactly conservative
+    at large rotations; see docs/validation_dem.md.
+    """
+    mats = dem.make_materials(E, 0.3, 80.0, RHO)
+    pos, walls, rng = _confined_cluster(0.02, noise=1e-4)
+    st = dem.make_state(pos, R, mats, vel=rng.normal(scale=1e-4, size=pos.shape))
+    nl = dem.NeighbourList(0.2 * R)
+    nl.build(st, walls)
+    dt = 0.9 * dem.critical_time_step(st, mats, nl, walls)
+    sol = dem.DESolver(st, mats, walls, dt=dt, gravity=(0, 0, 0))
+
+    def energy():
+        sol.update_neighbours()
+        sol.compute_forces()
+        u = dem.elastic_energy(st, mats, sol.nl, walls)
+        v0, w0 = st.vel.copy(), st.angvel.copy()
+        sol.advance()
+        return (u + 0.5 * np.sum(st.mass[:, None] * v0 * st.vel)
+                + 0.5 * np.sum(st.inertia[:, None] * w0 * st.angvel))
+
+    def window(n=500):
+        return np.mean([energy() for _ in range(n)])
 
     e0 = window()
     sol.step(100_000)
     e1 = window()
+    assert sol.nl.n_builds == 1  # nothing moved far: the contact set stayed the same
     assert abs(e1 - e0) / e0 < 1e-4
 
 
 def test_damped_settle_kinetic_energy_decays_monotonically():
-    """A compressed cluster released with Cundall damping: windowed peak KE never grows."""
+    """A squeezed, shaken lattice with Cundall damping: windowed peak KE never grows."""
     mats = dem.make_materials(E, 0.3, 30.0, RHO, damping=0.2)
-    pos, rng = _cluster(squeeze=0.05)
-    st = dem.make_state(pos, R, mats)
-    sol = dem.DESolver(st, mats, gravity=(0, 0, 0))
+    pos, walls, rng = _confined_cluster(0.02)
+    st = dem.make_state(pos, R * (1 + 0.02 * rng.random(len(pos))), mats,
+                        vel=rng.normal(scale=0.05, size=pos.shape))
+    sol = dem.DESolver(st, mats, walls, gravity=(0, 0, 0))
     peaks = []
-    for _ in range(30):
+    for _ in range(40):
         ke = []
-        for _ in range(100):
+        for _ in range(50):
             sol.step(1)
             ke.append(dem.kinetic_energy(st))
         peaks.append(max(ke))
-    peaks = np.array(peaks[2:])
-    assert np.all(np.diff(peaks) <= 1e-12 * peaks[0])
-    assert peaks[-1] < 1e-3 * peaks[0]
+    peaks = np.array(peaks)
+    assert peaks[-1] < 1e-12 * peaks[0]
+    above_roundoff = peaks[peaks > 1e-20 * peaks[0]]
+    assert len(above_roundoff) > 5
+    assert np.all(np.diff(above_roundoff) <= 0.0)

@@ -1,0 +1,170 @@
+"""Properties of the DE neighbour search and force loop (hypothesis)."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import geosim.dem as dem
+from geosim.dem.state import DEState
+
+MATS = dem.make_materials([1e7, 3e7], [0.3, 0.5], [25.0, 35.0], 2000.0,
+                          rolling_stiffness=[0.5, 1.0], rolling_plastic=[0.2, 0.4])
+
+
+def _random_state(seed, n, ratio, box=1.0):
+    rng = np.random.default_rng(seed)
+    r_min = 0.05
+    radius = r_min * np.where(rng.random(n) < 0.2, ratio, 1.0) * (1 + 0.2 * rng.random(n))
+    pos = rng.random((n, 3)) * box
+    return dem.make_state(pos, radius, MATS, material=rng.integers(0, 2, n),
+                          vel=rng.normal(size=(n, 3)), angvel=rng.normal(size=(n, 3)) * 10)
+
+
+def _brute_pairs(state: DEState, skin: float) -> set:
+    out = set()
+    for i in range(state.n):
+        for j in range(i + 1, state.n):
+            if state.active[i] and state.active[j]:
+                d = np.linalg.norm(state.pos[i] - state.pos[j])
+                if d < state.radius[i] + state.radius[j] + skin:
+                    out.add((state.ids[i], state.ids[j]) if state.ids[i] < state.ids[j]
+                            else (state.ids[j], state.ids[i]))
+    return out
+
+
+def _list_pairs(state: DEState, nl) -> set:
+    out = set()
+    for i, j in zip(nl.pair_i, nl.pair_j, strict=True):
+        a, b = state.ids[i], state.ids[j]
+        out.add((min(a, b), max(a, b)))
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(2, 80), ratio=st.sampled_from([1.0, 3.0, 10.0]),
+       skin=st.floats(0.001, 0.05), n_off=st.integers(0, 5))
+def test_cell_list_equals_brute_force(seed, n, ratio, skin, n_off):
+    state = _random_state(seed, n, ratio)
+    state.active[: min(n_off, n - 1)] = False
+    nl = dem.NeighbourList(skin, sort_every=1)
+    nl.build(state)
+    assert nl.n_pairs == len(_list_pairs(state, nl))  # no duplicates
+    assert _list_pairs(state, nl) == _brute_pairs(state, skin)
+
+
+def _forces(state, nl=None, dt=1e-5):
+    nl = nl or dem.NeighbourList(0.01, with_rolling=True, sort_every=0)
+    nl.build(state)
+    state.force[:] = 0
+    state.torque[:] = 0
+    dem.add_sphere_forces(state, MATS, nl, dt)
+    return state.force.copy(), state.torque.copy()
+
+
+def _dense_state(seed, n=40):
+    rng = np.random.default_rng(seed)
+    pos = rng.random((n, 3)) * 0.25
+    return dem.make_state(pos, 0.05 * (1 + 0.2 * rng.random(n)), MATS,
+                          material=rng.integers(0, 2, n), vel=rng.normal(size=(n, 3)),
+                          angvel=rng.normal(size=(n, 3)) * 10)
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_newton_third_law_and_angular_momentum(seed):
+    """Σ f = 0 and Σ (x × f + M) = 0 to round-off (eq. 13 with the mid-overlap point)."""
+    s = _dense_state(seed)
+    f, t = _forces(s)
+    scale = np.abs(f).max()
+    assert scale > 0
+    assert np.abs(f.sum(axis=0)).max() < 1e-12 * scale * s.n
+    ang = np.cross(s.pos, f).sum(axis=0) + t.sum(axis=0)
+    assert np.abs(ang).max() < 1e-12 * scale * s.n
+
+
+def _rotation(rng):
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q * np.sign(np.linalg.det(q))
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000))
+def test_forces_invariant_under_translation_rotation_reordering(seed):
+    rng = np.random.default_rng(seed + 1)
+    s = _dense_state(seed)
+    f0, t0 = _forces(s)
+    scale = np.abs(f0).max()
+    tscale = np.abs(t0).max()
+    # translation
+    s1 = _dense_state(seed)
+    s1.pos += rng.normal(size=3) * 10
+    f1, t1 = _forces(s1)
+    assert np.abs(f1 - f0).max() < 1e-9 * scale
+    assert np.abs(t1 - t0).max() < 1e-9 * tscale
+    # rotation: forces, torques and velocities are vectors (angular velocity a pseudovector)
+    q = _rotation(rng)
+    s2 = _dense_state(seed)
+    s2.pos[:] = s2.pos @ q.T
+    s2.vel[:] = s2.vel @ q.T
+    s2.angvel[:] = s2.angvel @ q.T
+    f2, t2 = _forces(s2)
+    assert np.abs(f2 - f0 @ q.T).max() < 1e-9 * scale
+    assert np.abs(t2 - t0 @ q.T).max() < 1e-9 * tscale
+    # reordering
+    perm = rng.permutation(s.n)
+    s3 = _dense_state(seed)
+    s3.permute(perm)
+    f3, t3 = _forces(s3)
+    assert np.abs(f3 - f0[perm]).max() < 1e-9 * scale
+    assert np.abs(t3 - t0[perm]).max() < 1e-9 * tscale
+
+
+def test_serial_and_parallel_kernels_agree_bitwise():
+    rng = np.random.default_rng(3)
+    n = 3000
+    pos = rng.random((n, 3)) * np.array([2.0, 0.6, 0.6])
+    s = dem.make_state(pos, 0.03 * (1 + 0.2 * rng.random(n)), MATS,
+                       vel=rng.normal(size=(n, 3)), angvel=rng.normal(size=(n, 3)))
+    nl = dem.NeighbourList(0.005, with_rolling=True)
+    nl.build(s)
+    assert nl.n_chunks >= 6
+    hs, hr = nl.hist_s.copy(), nl.hist_r.copy()
+    dem.add_sphere_forces(s, MATS, nl, 1e-5, parallel=False)
+    f_ser, t_ser = s.force.copy(), s.torque.copy()
+    s.force[:] = 0
+    s.torque[:] = 0
+    nl.hist_s[:] = hs
+    nl.hist_r[:] = hr
+    dem.add_sphere_forces(s, MATS, nl, 1e-5, parallel=True)
+    assert np.array_equal(f_ser, s.force)
+    assert np.array_equal(t_ser, s.torque)
+
+
+def test_history_survives_rebuild_and_spatial_sort():
+    """Shear forces of persisting pairs are carried across a rebuild that reorders spheres."""
+    s = _dense_state(7, n=60)
+    nl = dem.NeighbourList(0.01, with_rolling=True, sort_every=0)  # first build: no sort
+    nl.build(s)
+    dem.add_sphere_forces(s, MATS, nl, 1e-4)
+    before = {}
+    for p in range(nl.n_pairs):
+        before[(s.ids[nl.pair_i[p]], s.ids[nl.pair_j[p]])] = (nl.hist_s[p].copy(),
+                                                              nl.hist_r[p].copy())
+    nl.sort_every = 1
+    nl.invalidate()
+    nl.build(s)  # sorts spatially: a real permutation
+    assert nl.last_perm is not None
+    assert not np.array_equal(nl.last_perm, np.arange(s.n))
+    n_checked = 0
+    for p in range(nl.n_pairs):
+        a, b = s.ids[nl.pair_i[p]], s.ids[nl.pair_j[p]]
+        if (a, b) in before:
+            hs, hr = before[(a, b)]
+        else:
+            hs, hr = (-x for x in before[(b, a)])
+        assert np.array_equal(nl.hist_s[p], hs)
+        assert np.array_equal(nl.hist_r[p], hr)
+        n_checked += bool(np.any(hs != 0))
+    assert n_checked > 10
