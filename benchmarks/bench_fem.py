@@ -7,8 +7,9 @@ Usage::
     python benchmarks/bench_fem.py beam       # beam 8x8x40 to 1e-5
     python benchmarks/bench_fem.py block [n]  # n^3 block (default 32: 107k DOF), DR vs spsolve
 
-Ratios are measured in one process; peak memory (ru_maxrss) of each solver in its own
-child process, so one does not inherit the other's peak.
+Ratios are measured in one process; peak memory (VmHWM of /proc/self/status, which exec
+resets, unlike ru_maxrss) of each solver in its own child process, started before the
+parent has solved anything, so neither inherits the other's peak.
 """
 
 from __future__ import annotations
@@ -119,8 +120,20 @@ def relax(n, tol=1e-5):
     return time.perf_counter() - t0, st.u, r
 
 
+def _peak_mb() -> float:
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def block(n=32):
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    for part in ("relax", "direct"):
+        out = subprocess.run([sys.executable, __file__, "_mem", part, str(n)], capture_output=True,
+                             text=True, check=True).stdout.strip()
+        print(f"block {n}^3 peak memory {part}: {out}", flush=True)
     relax(4)  # compile
     t_dr, u_dr, r = relax(n)
     t_sp, u_sp = direct(n)
@@ -128,18 +141,17 @@ def block(n=32):
     print(f"block {n}^3 ({3 * (n + 1) ** 3} DOF): DR {t_dr:.2f} s ({r.steps} steps, converged "
           f"{r.converged}), spsolve {t_sp:.2f} s (assembly included), ratio DR/direct "
           f"{t_dr / t_sp:.2f}; max |u_DR - u_direct| / max |u| = {err:.2e}", flush=True)
-    for part in ("relax", "direct"):
-        out = subprocess.run([sys.executable, __file__, "_mem", part, str(n)], capture_output=True,
-                             text=True, check=True).stdout.strip()
-        print(f"block {n}^3 peak memory {part}: {out}", flush=True)
 
 
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "all"
     if what == "_mem":
         part, n = sys.argv[2], int(sys.argv[3])
+        base = _peak_mb()
+        t0 = time.perf_counter()
         (relax if part == "relax" else direct)(n)
-        print(f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB (ru_maxrss)")
+        print(f"{_peak_mb():.0f} MB peak (VmHWM; {base:.0f} MB after imports), "
+              f"{time.perf_counter() - t0:.1f} s")
         sys.exit(0)
     if what in ("all", "rates"):
         rates()

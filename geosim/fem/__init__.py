@@ -23,6 +23,7 @@ from geosim.fem.model import (
     internal_forces,
     new_state,
     physical_mass,
+    reset_displacements,
     set_active,
     set_initial_stress,
     shell_resultants,
@@ -33,6 +34,6 @@ from geosim.fem.relaxation import Relaxation, RelaxationResult, StepInfo, solve,
 __all__ = [
     "BoundaryConditions", "ELASTIC", "MOHR_COULOMB", "Material", "MaterialTable", "FEModel",
     "FEState", "build_model", "geostatic_stress", "hex_stress", "internal_forces", "new_state",
-    "physical_mass", "set_active", "set_initial_stress", "shell_resultants", "stiffness_bounds",
+    "physical_mass", "reset_displacements", "set_active", "set_initial_stress", "shell_resultants", "stiffness_bounds",
     "Relaxation", "RelaxationResult", "StepInfo", "solve", "solve_path",
 ]

@@ -33,10 +33,12 @@ HG = np.ascontiguousarray(
               XI[:, 0] * XI[:, 1] * XI[:, 2]])
 )  # (4, 8) hourglass base vectors: xi*eta, eta*zeta, zeta*xi, xi*eta*zeta
 GP = 1.0 / math.sqrt(3.0)
-WORK = W_SIZE + 48  # material scratch + ue (24) + q (12) + dU/dq (12)
+WORK = W_SIZE + 60  # material scratch + ue (24) + q (12) + dU/dq (12) + 2 stresses (12)
 O_UE = W_SIZE
 O_Q = W_SIZE + 24
 O_G = W_SIZE + 36
+O_S = W_SIZE + 48
+HG_FLOOR = 0.01  # smallest hourglass tangent ratio in a yielding element
 
 
 @njit(cache=True)
@@ -188,14 +190,8 @@ def hex_geometry(x, conn, out_bgrad, out_vol, out_gamma, out_frame, out_half,
 
 
 @njit(cache=True)
-def _hourglass(gam, R, half, vol, E, nu, G, scale, w, fe):
-    """Add the hourglass resistance to fe (8, 3) from the element displacements w[O_UE:].
-
-    q_{l,alpha} = (1/8) sum_a gamma_{alpha,a} (R u_a)_l; U(q) = sum over the three
-    assumed-strain groups (V/3)/2 [e^T D_ps e + G g^2] + (V/9)/2 E sum_l (q_{l,3}/h_l)^2;
-    f_a = sum_{alpha,l} (1/8) gamma_{alpha,a} dU/dq_{l,alpha} R_l.
-    """
-    a_, b_, c_ = half[0], half[1], half[2]
+def _hg_q(gam, R, w):
+    """Generalised hourglass displacements q_{l,alpha} = (1/8) gamma_alpha . (R u)_l -> w[O_Q:O_Q+12]."""
     for l in range(3):
         for al in range(4):
             acc = 0.0
@@ -203,7 +199,18 @@ def _hourglass(gam, R, half, vol, E, nu, G, scale, w, fe):
                 ul = R[l, 0] * w[O_UE + 3 * a] + R[l, 1] * w[O_UE + 3 * a + 1] + R[l, 2] * w[O_UE + 3 * a + 2]
                 acc += gam[al, a] * ul
             w[O_Q + 4 * l + al] = acc / 8.0
-            w[O_G + 4 * l + al] = 0.0
+
+
+@njit(cache=True)
+def _hg_stiff(half, vol, E, nu, G, scale, w):
+    """w[O_G:O_G+12] = dU/dq for q = w[O_Q:O_Q+12] (linear: also maps dq to dg).
+
+    U(q) = sum over the three assumed-strain groups (V/3)/2 [e^T D_ps e + G g^2]
+    + (V/9)/2 E sum_l (q_{l,3}/h_l)^2, D_ps the plane-stress moduli of the normal pair.
+    """
+    a_, b_, c_ = half[0], half[1], half[2]
+    for k in range(12):
+        w[O_G + k] = 0.0
     qx0, qx1, qx2, qx3 = w[O_Q + 0], w[O_Q + 1], w[O_Q + 2], w[O_Q + 3]
     qy0, qy1, qy2, qy3 = w[O_Q + 4], w[O_Q + 5], w[O_Q + 6], w[O_Q + 7]
     qz0, qz1, qz2, qz3 = w[O_Q + 8], w[O_Q + 9], w[O_Q + 10], w[O_Q + 11]
@@ -238,14 +245,27 @@ def _hourglass(gam, R, half, vol, E, nu, G, scale, w, fe):
     w[O_G + 3] += v9 * E * qx3 / (a_ * a_)
     w[O_G + 7] += v9 * E * qy3 / (b_ * b_)
     w[O_G + 11] += v9 * E * qz3 / (c_ * c_)
+
+
+@njit(cache=True)
+def _hg_force(gam, R, g, fe):
+    """fe[a] += sum_{alpha,l} (1/8) gamma_{alpha,a} g_{l,alpha} R_l (g: 12 generalised forces)."""
     for a in range(8):
         for i in range(3):
             acc = 0.0
             for al in range(4):
                 ga = gam[al, a] / 8.0
                 for l in range(3):
-                    acc += ga * w[O_G + 4 * l + al] * R[l, i]
+                    acc += ga * g[4 * l + al] * R[l, i]
             fe[a, i] += acc
+
+
+@njit(cache=True)
+def _hourglass(gam, R, half, vol, E, nu, G, scale, w, fe):
+    """Add the (total-form, elastic) hourglass resistance to fe (8, 3) from w[O_UE:]."""
+    _hg_q(gam, R, w)
+    _hg_stiff(half, vol, E, nu, G, scale, w)
+    _hg_force(gam, R, w[O_G:O_G + 12], fe)
 
 
 @njit(cache=True)
@@ -278,18 +298,22 @@ def _add_btsigma(bg, s, wt, fe):
 
 @njit(parallel=True, cache=True)
 def hex1_forces(u, conn, active, mat, kind, Km, Gm, Em, num, cm, sphi, cphi, spsi, sigt,
-                bgrad, vol, gamma, frame, half, hg_scale, stress, strain, epv, work, out_fe):
+                bgrad, vol, gamma, frame, half, hg_scale, stress, strain, epv, hq, hg, work,
+                out_fe):
     """Internal forces of one-point hex8 elements, f_e = V B^T sigma + f_hourglass.
 
     Strain increment de = B u - strain[e]; stress[e] updated by the element's material
-    (elastic or Mohr-Coulomb); the hourglass part stays elastic. Inactive elements write
-    zeros and keep their state.
+    (elastic or Mohr-Coulomb). The hourglass forces are incremental, g += beta K_hg dq,
+    with beta = |d sigma| / |D de| the element's tangent ratio of this step (1 when
+    elastic, floored at HG_FLOOR): a yielding element does not keep an elastic stiffness
+    in its linear-strain modes. Inactive elements write zeros and keep their state.
 
     Parameters
     ----------
     u : (n_nodes, 3) float64, m, nodal displacements
     stress, strain : (n_hex, 6) float64 (Pa; -), updated in place
     epv : (n_hex,) float64, accumulated plastic volumetric strain
+    hq, hg : (n_hex, 12) float64, hourglass generalised displacements (m) and forces (N)
     work : (n_hex, WORK) float64 scratch
     out_fe : (n_hex, 8, 3) float64, N, element nodal forces (written)
     """
@@ -317,11 +341,36 @@ def hex1_forces(u, conn, active, mat, kind, Km, Gm, Em, num, cm, sphi, cphi, sps
         for k in range(6):
             de[k] = eps[k] - se[k]
             se[k] = eps[k]
-        epv[e] += stress_update(kind[m], stress[e], de, Km[m], Gm[m], cm[m], sphi[m], cphi[m],
+        s = stress[e]
+        beta = 1.0
+        if kind[m] != 0:
+            # trial increment D de and old stress, for the tangent ratio
+            for k in range(6):
+                w[O_S + k] = s[k]
+                w[O_S + 6 + k] = 0.0
+            _elastic_into(w[O_S + 6:O_S + 12], de, Km[m], Gm[m])
+        epv[e] += stress_update(kind[m], s, de, Km[m], Gm[m], cm[m], sphi[m], cphi[m],
                                 spsi[m], sigt[m], w)
-        _add_btsigma(bgrad[e], stress[e], vol[e], fe)
+        if kind[m] != 0:
+            tr2 = 0.0
+            ac2 = 0.0
+            for k in range(6):
+                wk = 2.0 if k >= 3 else 1.0
+                tr2 += wk * w[O_S + 6 + k] ** 2
+                ac2 += wk * (s[k] - w[O_S + k]) ** 2
+            if tr2 > 0.0:
+                beta = min(1.0, max(HG_FLOOR, math.sqrt(ac2 / tr2)))
+        _add_btsigma(bgrad[e], s, vol[e], fe)
         if hg_scale > 0.0:
-            _hourglass(gamma[e], frame[e], half[e], vol[e], Em[m], num[m], Gm[m], hg_scale, w, fe)
+            _hg_q(gamma[e], frame[e], w)
+            for k in range(12):
+                qk = w[O_Q + k]
+                w[O_Q + k] = qk - hq[e, k]
+                hq[e, k] = qk
+            _hg_stiff(half[e], vol[e], Em[m], num[m], Gm[m], hg_scale * beta, w)
+            for k in range(12):
+                hg[e, k] += w[O_G + k]
+            _hg_force(gamma[e], frame[e], hg[e], fe)
 
 
 @njit(parallel=True, cache=True)

@@ -140,6 +140,7 @@ class FEState:
     rot, omega : (n_rot, 3) rad, rad/s (shell nodes only, rows per ``model.rot_nodes``)
     hex_stress, hex_strain : (n_hex, n_ip, 6) Pa, - (Voigt xx yy zz xy yz zx, engineering shears)
     hex_epv : (n_hex, n_ip) accumulated plastic volumetric strain
+    hex_hq, hex_hg : (n_hex, 12) hourglass generalised displacements and forces (one-point)
     shell_stress, shell_strain : (n_shell, n_ip, 5) (xx, yy, xy, xz, yz) local frame
     shell_res : (n_shell, 8) N_xx, N_yy, N_xy [N/m], M_xx, M_yy, M_xy [N m/m], Q_x, Q_y [N/m]
     """
@@ -151,6 +152,8 @@ class FEState:
     hex_stress: np.ndarray
     hex_strain: np.ndarray
     hex_epv: np.ndarray
+    hex_hq: np.ndarray
+    hex_hg: np.ndarray
     shell_stress: np.ndarray
     shell_strain: np.ndarray
     shell_res: np.ndarray
@@ -324,6 +327,7 @@ def new_state(model: FEModel) -> FEState:
     st = FEState(
         u=z((nn, 3)), v=z((nn, 3)), rot=z((nr, 3)), omega=z((nr, 3)),
         hex_stress=z((ne, nq, 6)), hex_strain=z((ne, nq, 6)), hex_epv=z((ne, nq)),
+        hex_hq=z((ne, 12)), hex_hg=z((ne, 12)),
         shell_stress=z((ns, nip, 5)), shell_strain=z((ns, nip, 5)), shell_res=z((ns, 8)),
     )
     st.scratch = {
@@ -336,8 +340,9 @@ def new_state(model: FEModel) -> FEState:
 def set_initial_stress(model: FEModel, state: FEState, sigma: np.ndarray) -> None:
     """Set element initial stresses (e.g. geostatic), Pa, Voigt xx yy zz xy yz zx.
 
-    ``sigma`` is (6,), (n_hex, 6) or (n_hex, n_ip, 6). Strains are reset to zero so the
-    initial stress is carried as a stress, not produced by a displacement.
+    ``sigma`` is (6,), (n_hex, 6) or (n_hex, n_ip, 6). The stored strains are left alone,
+    so the stress is carried as a stress (not produced by a displacement) and later
+    increments continue from the current displacement; see :func:`reset_displacements`.
     """
     s = np.asarray(sigma, float)
     ne, nq = model.hex.n, model.n_ip_hex
@@ -350,7 +355,18 @@ def set_initial_stress(model: FEModel, state: FEState, sigma: np.ndarray) -> Non
     if not np.all(np.isfinite(s)):
         raise ConfigError("initial stress must be finite", "sigma", "non-finite")
     state.hex_stress[:] = s
-    state.hex_strain[:] = 0.0
+
+
+def reset_displacements(model: FEModel, state: FEState) -> None:
+    """Zero displacements, rotations and velocities, keeping the stresses.
+
+    What a stage does after the initial (geostatic) stage, so that reported displacements
+    are those caused by the construction. Stored strains and hourglass displacements are
+    zeroed with them so the next increment is measured from the new origin.
+    """
+    for a in (state.u, state.v, state.rot, state.omega, state.hex_strain, state.hex_hq,
+              state.shell_strain):
+        a[:] = 0.0
 
 
 def geostatic_stress(model: FEModel, K0: float, g: float = 9.81, z_top: float = 0.0) -> np.ndarray:
@@ -401,7 +417,7 @@ def _internal_forces(model: FEModel, state: FEState, out_f: np.ndarray,
                            mats.E, mats.nu, mats.c, mats.sin_phi, mats.cos_phi, mats.sin_psi,
                            mats.tension, h.bgrad, h.vol, h.gamma, h.frame, h.half, model.hourglass,
                            state.hex_stress[:, 0, :], state.hex_strain[:, 0, :],
-                           state.hex_epv[:, 0], sc["work"], sc["fe"])
+                           state.hex_epv[:, 0], state.hex_hq, state.hex_hg, sc["work"], sc["fe"])
         else:
             hk.hex8_forces(state.u, h.conn, model.hex_active, h.mat, mats.kind, mats.K, mats.G,
                            mats.c, mats.sin_phi, mats.cos_phi, mats.sin_psi, mats.tension,
