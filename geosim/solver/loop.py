@@ -74,10 +74,15 @@ class CoupledLoop:
         Fraction of the smallest stable step.
     dt : float, optional
         User override, refused above the stable bound.
+    sphere_fixed : (n_s, 6) bool, optional
+        Sphere degrees of freedom held at their current values (translations x, y, z,
+        then rotations about x, y, z), e.g. a plane of symmetry. Their velocities are kept
+        at zero and their force components are reactions, left out of the unbalanced force.
     """
 
     def __init__(self, fe: FEPart | None = None, de=None, interface=None,
-                 facet_material: int = 0, safety: float = 0.8, dt: float | None = None):
+                 facet_material: int = 0, safety: float = 0.8, dt: float | None = None,
+                 sphere_fixed: np.ndarray | None = None):
         if fe is None and de is None:
             raise SolverError("nothing to solve: the scene has neither elements nor spheres")
         if interface is not None and (fe is None or de is None):
@@ -124,6 +129,16 @@ class CoupledLoop:
             de.dt = float(self.dt)
         self._perm_seen = None
         self.steps = 0
+        self.sphere_fixed = None
+        if sphere_fixed is not None:
+            if de is None:
+                raise SolverError("sphere_fixed needs spheres")
+            fix = np.asarray(sphere_fixed, bool)
+            if fix.shape != (de.state.n, 6):
+                raise SolverError(f"sphere_fixed must have shape ({de.state.n}, 6), "
+                                  f"got {fix.shape}")
+            self.sphere_fixed = fix.copy()
+            self._fix_pos = np.where(fix[:, :3], de.state.pos, 0.0)
 
     # ------------------------------------------------------------------ one step
     def _forces_and_fe(self) -> tuple[float, float]:
@@ -135,6 +150,9 @@ class CoupledLoop:
                 if perm is not None and perm is not self._perm_seen:
                     itf.permute_spheres(perm)
                     self._perm_seen = perm
+                    if self.sphere_fixed is not None:
+                        self.sphere_fixed = self.sphere_fixed[perm]
+                        self._fix_pos = self._fix_pos[perm]
             de.compute_forces()
         if fe is None:
             return 0.0, 0.0
@@ -151,11 +169,22 @@ class CoupledLoop:
         info = self.relax.step(fe.bc, f_add)
         return info.force_ratio, info.kinetic_energy
 
+    def _advance_de(self) -> None:
+        """Step 4: Cundall-damped update of the spheres, then the held DOFs put back."""
+        self.de.advance()
+        fix = self.sphere_fixed
+        if fix is not None:
+            s = self.de.state
+            t, r = fix[:, :3], fix[:, 3:]
+            s.pos[t] = self._fix_pos[t]
+            s.vel[t] = 0.0
+            s.angvel[r] = 0.0
+
     def step(self) -> tuple[float, float]:
         """Advance one time step; return (FE force ratio or 0, FE kinetic energy or 0)."""
         out = self._forces_and_fe()
         if self.de is not None:
-            self.de.advance()
+            self._advance_de()
         self.steps += 1
         return out
 
@@ -169,16 +198,20 @@ class CoupledLoop:
         from geosim.dem.measure import unbalanced_force
 
         de = self.de
-        ratio = unbalanced_force(de.state, de.materials, de.nl, de.walls, de.gravity)
-        if math.isfinite(ratio):
-            return ratio
+        if self.sphere_fixed is None:
+            ratio = unbalanced_force(de.state, de.materials, de.nl, de.walls, de.gravity)
+            if math.isfinite(ratio):
+                return ratio
         s = de.state
         act = s.active
         g = np.asarray(de.gravity, float)
         w = float(np.linalg.norm(g)) * s.mass[act]
         if not act.any() or w.sum() == 0:
             return 0.0 if not act.any() else math.inf
-        res = np.linalg.norm(s.force[act] + s.mass[act, None] * g, axis=1)
+        res = s.force[act] + s.mass[act, None] * g
+        if self.sphere_fixed is not None:
+            res = np.where(self.sphere_fixed[act, :3], 0.0, res)
+        res = np.linalg.norm(res, axis=1)
         return float(res.mean() / w.mean())
 
     # ------------------------------------------------------------------ a stage
@@ -205,7 +238,7 @@ class CoupledLoop:
             fr, ke_fe = self._forces_and_fe()
             de_ratio = self.de_unbalanced() if check and self.de is not None else 0.0
             if self.de is not None:
-                self.de.advance()
+                self._advance_de()
             self.steps += 1
             if not check:
                 continue
