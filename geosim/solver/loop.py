@@ -110,6 +110,13 @@ class CoupledLoop:
             if act.any():
                 bounds["sphere-facet contacts (eq. 21)"] = interface_time_step(
                     s.mass[act], s.radius[act], s.material[act], de.materials, facet_material)
+        if de is not None and de.state.active.any():
+            # Cundall damping multiplies a decelerating sphere's acceleration by (1 + c_f)
+            # (eqs. 27-28): in that phase the spring acts (1 + c_f) times stiffer, and the
+            # central-difference bound shrinks to 2/sqrt((1 + c_f) lambda).
+            c_max = float(de.materials.damping[de.state.material[de.state.active]].max())
+            for key in [k for k in bounds if "eq. 21" in k]:
+                bounds[key] /= math.sqrt(1.0 + c_max)
         self.bounds = bounds
         crit = min(bounds.values())
         if fe is not None and de is None:

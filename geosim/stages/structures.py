@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from geosim.errors import ConfigError
 from geosim.scene.model import BeamScene, PlateScene
 from geosim.solver.loop import CoupledLoop, FEPart, StageResult
 
