@@ -117,6 +117,16 @@ class CoupledLoop:
             c_max = float(de.materials.damping[de.state.material[de.state.active]].max())
             for key in [k for k in bounds if "eq. 21" in k]:
                 bounds[key] /= math.sqrt(1.0 + c_max)
+        self._safety = safety
+        self._dt_user = dt is not None
+        self._itf_builds = -1
+        if interface is not None:
+            x = fe.model.mesh.nodes + fe.state.u
+            interface.facets.update(x, fe.state.v)
+            s = de.state
+            interface.build(s.pos, s.radius, s.active)
+            self._itf_builds = interface.n_builds
+            bounds.update(self._contact_bounds(Relaxation(fe.model, fe.state, mass="physical")))
         self.bounds = bounds
         crit = min(bounds.values())
         if fe is not None and de is None:
@@ -147,6 +157,81 @@ class CoupledLoop:
             self.sphere_fixed = fix.copy()
             self._fix_pos = np.where(fix[:, :3], de.state.pos, 0.0)
 
+    # ------------------------------------------------------------------ time step
+    def _contact_bounds(self, relax) -> dict[str, float]:
+        """Stable steps with every candidate sphere-facet spring acting (eqs. 19-21).
+
+        FE side (eq. 20): node i's row sum grows by at most ``2 K_s`` per candidate sphere
+        whose candidate facets hold i (``sum_c w_c N_i <= 1`` per sphere and node; a centre
+        node's share reaches the quad's nodes as N_0/4), so
+        ``lambda_i <= (sum_j |K_ij| + sum_s 2 K_s) / M_ii``. Sphere side: the DE rate plus
+        ``2 K_s / m_s`` for a contact with weight 1 (``contact_rates``' convention), with the
+        Cundall factor ``(1 + c_f)``. Valid until the candidate list is next rebuilt.
+        """
+        from geosim.dem.integrate import critical_time_step
+        from geosim.interface import interface_stiffness
+
+        de, itf, fe = self.de, self.interface, self.fe
+        s, fac = de.state, itf.facets
+        n_s = itf.seg_start.shape[0] - 1
+        out = {}
+        if itf.cand_facet.shape[0] == 0 or n_s != s.n:
+            return out
+        sph = np.repeat(np.arange(n_s), np.diff(itf.seg_start))
+        k = interface_stiffness(s.radius, s.material, de.materials,
+                                self.facet_material).max(axis=1)
+        # FE nodes of each candidate facet (centre node -> its quad's four nodes)
+        tri = fac.tri[itf.cand_facet]
+        nodes = []
+        for j in range(3):
+            loc = tri[:, j]
+            is_c = loc >= fac.n_loc
+            direct = np.where(is_c, 0, loc)
+            nodes.append(np.where(is_c, -1, fac.node_ids[direct]))
+            q = np.where(is_c, loc - fac.n_loc, 0)
+            for a in range(4):
+                nodes.append(np.where(is_c, fac.node_ids[fac.quads[q, a]], -1))
+        pair_s = np.concatenate([sph] * len(nodes))
+        pair_n = np.concatenate(nodes)
+        keep = pair_n >= 0
+        key = np.unique(pair_s[keep] * fe.model.n_nodes + pair_n[keep])
+        ps, pn = key // fe.model.n_nodes, key % fe.model.n_nodes
+        k_node = np.bincount(pn, 2.0 * k[ps], minlength=fe.model.n_nodes)
+        rows, mass = relax.rows_t, relax.m_t
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lam = np.where(mass > 0, (rows + k_node[:, None]) / np.where(mass > 0, mass, 1), 0)
+        lam_fe = float(lam.max())
+        if lam_fe > 0:
+            out["finite elements with contact springs (eq. 20)"] = 2.0 / math.sqrt(lam_fe)
+        act = s.active
+        if act.any():
+            c_max = float(de.materials.damping[s.material[act]].max())
+            dt_de = critical_time_step(s, de.materials, de.nl, de.walls)
+            lam_s = (4.0 / dt_de**2 if math.isfinite(dt_de) else 0.0) \
+                + float((2.0 * k[act] / s.mass[act]).max())
+            out["spheres with facet contacts (eq. 21)"] = 2.0 / math.sqrt((1 + c_max) * lam_s)
+        return out
+
+    def _follow_contacts(self) -> None:
+        """After a candidate rebuild: lower the step if the new springs need it (never
+        raise it within a stage: the half-step velocities stay consistent)."""
+        itf = self.interface
+        if itf.n_builds == self._itf_builds:
+            return
+        self._itf_builds = itf.n_builds
+        b = self._contact_bounds(self.relax)
+        if not b:
+            return
+        crit = min(b.values())
+        if self._safety * crit < self.dt:
+            if self._dt_user and crit < self.dt:
+                raise StabilityError(f"time step {self.dt:.4g} s exceeds the stable bound "
+                                     f"{crit:.4g} s of the new contacts")
+            self.dt = self._safety * crit
+            self.relax.dt = self.dt
+            self.de.dt = self.dt
+        self.bounds.update(b)
+
     # ------------------------------------------------------------------ one step
     def _forces_and_fe(self) -> tuple[float, float]:
         """Steps 1-3: all forces at step n, and the FE update; the spheres are not moved."""
@@ -173,6 +258,8 @@ class CoupledLoop:
             interface_forces(itf, x, fe.state.v, s.pos, s.vel, s.angvel, s.radius, s.material,
                              s.active, de.materials, self.dt, s.force, s.torque, self._f_add)
             f_add = self._f_add
+            if itf.n_builds != self._itf_builds:
+                self._follow_contacts()
         info = self.relax.step(fe.bc, f_add)
         return info.force_ratio, info.kinetic_energy
 
