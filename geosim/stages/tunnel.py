@@ -50,6 +50,7 @@ class TunnelModel:
     wall_rings: list  # per axial ring of wall nodes: node ids sorted by angle
     core: np.ndarray
     records: list = field(default_factory=list)
+    de: object = None  # geosim.stages.coupled.DEPart when the scene has a DE zone
 
 
 def _fe_material(mat):
@@ -134,7 +135,10 @@ def _area(x, z) -> float:
 
 
 def _loop(tm: TunnelModel) -> CoupledLoop:
-    return CoupledLoop(fe=tm.fe, safety=tm.scene.solver.safety)
+    if tm.de is None:
+        return CoupledLoop(fe=tm.fe, safety=tm.scene.solver.safety)
+    return CoupledLoop(fe=tm.fe, de=tm.de.solver, interface=tm.de.interface, facet_material=1,
+                       safety=tm.scene.solver.safety, dt=tm.scene.solver.time_step)
 
 
 def _run(tm: TunnelModel, loop: CoupledLoop, stage, progress, stop=None) -> StageResult:
@@ -215,20 +219,29 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
         for k in (0, 2):
             bc.fixed[wall, k] = True
             bc.u_presc[wall, k] = -delta * radial[:, k]
+    followers = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+    if tm.de is not None:
+        from geosim.stages.coupled import de_wall_followers, follow, set_facets
+
+        set_facets(tm, tm.de, keep_core=stage.method != "wished_in_place")
+        followers = de_wall_followers(tm)
+        follow(bc, state, *followers)
     tm.fe.bc = bc
     loop = _loop(tm)
-    stop = None
-    if stage.method == "relax" and stage.volume_loss > 0:
-        def stop(_k, _r, _e):
-            return volume_loss(tm) >= stage.volume_loss
+    target = stage.method == "relax" and stage.volume_loss > 0
+
+    def stop(_k, _r, _e):
+        if len(followers[0]):
+            follow(bc, state, *followers)
+        return target and volume_loss(tm) >= stage.volume_loss
     t0 = time.perf_counter()
     res = _run(tm, loop, stage, progress, stop)
     held = False
-    if stop is not None and volume_loss(tm) >= stage.volume_loss:
+    if target and volume_loss(tm) >= stage.volume_loss:
         # Target reached: hold the wall where it is and let the ground settle round it.
         bc.fixed[wall] = True
         bc.u_presc[wall] = state.u[wall]
-        res2 = _run(tm, _loop(tm), stage, progress)
+        res2 = _run(tm, _loop(tm), stage, progress, lambda *_: stop(*_) and False)
         res = StageResult(res2.converged, res.steps + res2.steps, time.perf_counter() - t0,
                           res2.force_ratio, res2.energy_ratio, res2.dt, res2.message,
                           np.concatenate([res.history_step, res.steps + res2.history_step]),
@@ -236,7 +249,7 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
         held = True
     vl = volume_loss(tm)
     notes.update(volume_loss_reached=vl, wall_held_at_target=held)
-    if stage.method == "relax" and not held and stage.volume_loss > 0:
+    if target and not held:
         notes["message"] = (f"relaxation alone reached a volume loss of {100 * vl:.3g} % "
                             f"(target {100 * stage.volume_loss:g} %): use method = "
                             "'contraction' to impose the target")
@@ -246,23 +259,66 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
 def stage_line(tm: TunnelModel, stage: LineStage, progress=None) -> StageRecord:
     """Install the lining; a wall held at its volume-loss target is released onto it."""
     activate_lining(tm)
+    if tm.de is not None:
+        from geosim.stages.coupled import set_facets
+
+        set_facets(tm, tm.de, keep_core=False)
     tm.fe.bc = boundary_conditions(tm, getattr(tm, "gravity_on", True))
     res = _run(tm, _loop(tm), stage, progress)
     return StageRecord(stage.name or "line", "line", res)
 
 
+def stage_void(tm: TunnelModel, stage, radius: float, progress=None) -> StageRecord:
+    """Remove the spheres within ``radius`` of the void centre and run to equilibrium."""
+    from geosim.stages.coupled import remove_void
+
+    n = remove_void(tm.de, stage.centre, radius)
+    res = _run(tm, _loop(tm), stage, progress)
+    return StageRecord(f"void_{radius:g}", "void", res,
+                       {"void_radius_m": radius, "spheres_removed": n,
+                        "void_ratio_RvpiD": radius / (np.pi * tm.scene.tunnel.diameter)})
+
+
 STAGES = {"initial": stage_initial, "excavate": stage_excavate, "line": stage_line}
 
 
-def run_fe_stages(scene: TunnelScene, progress=None, on_stage=None) -> TunnelModel:
-    """Run the FE stages of a tunnel scene in order; ``on_stage(tm, record)`` after each."""
-    tm = build_tunnel(scene)
+def stage_steps(scene: TunnelScene) -> list[tuple[object, float | None]]:
+    """The stages as run: one entry per stage, one per radius of a void stage."""
+    out = []
     for st in scene.stages:
-        if st.kind not in STAGES:
-            raise ConfigError("needs the coupled FE-DE solver (a DE zone), which this run "
-                              "does not have", "stages.kind", st.kind)
-        rec = STAGES[st.kind](tm, st, progress)
+        if st.kind == "void":
+            out += [(st, r) for r in st.radii]
+        else:
+            out.append((st, None))
+    return out
+
+
+def run_one(tm: TunnelModel, stage, radius: float | None, progress=None) -> StageRecord:
+    if stage.kind == "void":
+        if tm.de is None:
+            raise ConfigError("needs a DE zone", "stages.kind", stage.kind)
+        return stage_void(tm, stage, radius, progress)
+    return STAGES[stage.kind](tm, stage, progress)
+
+
+def run_stages(scene: TunnelScene, progress=None, on_stage=None, cache_dir=None,
+               mesh=None) -> TunnelModel:
+    """Run every stage of a tunnel scene (FE-DE when it has an enabled DE zone)."""
+    tm = build_tunnel(scene, mesh)
+    if scene.de_zone is not None and scene.de_zone.enabled:
+        from geosim.stages.coupled import attach_de
+
+        tm.de = attach_de(tm, cache_dir)
+    for st, radius in stage_steps(scene):
+        rec = run_one(tm, st, radius, progress)
         tm.records.append(rec)
         if on_stage is not None:
             on_stage(tm, rec)
     return tm
+
+
+def run_fe_stages(scene: TunnelScene, progress=None, on_stage=None) -> TunnelModel:
+    """Run the stages of a tunnel scene on the finite elements only (no DE zone)."""
+    if scene.de_zone is not None and scene.de_zone.enabled:
+        raise ConfigError("has an enabled DE zone: use run_stages", "de_zone.enabled", True)
+    return run_stages(scene, progress, on_stage)

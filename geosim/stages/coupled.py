@@ -1,0 +1,128 @@
+"""The DE zone of a tunnel: spheres from the packing, facets on its boundary, one loop.
+
+The spheres fill the DE zone (the flipping algorithm, :mod:`geosim.packing`, cached by its
+parameters). Facets cover the zone's boundary with the finite elements (``de_boundary``:
+soil faces, and the tunnel wall's faces in the DE section, which belong to the core
+elements) and the lining shells on the soil side (active from the ``line`` stage). Table
+III's two rows give the DE materials: row 0 the spheres, row 1 the interface.
+
+During excavation the wall in the DE section has no active element left (the core is gone
+and the lining is not yet in): as the paper's section 5.1 describes, its facets stay on
+and its nodes follow the displacement of the nearest ring of FE wall nodes in the plane of
+the section, staying fixed along the axis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from geosim.interface.facets import OWNER_HEX
+
+
+@dataclass
+class DEPart:
+    solver: object  # geosim.dem.solver.DESolver
+    interface: object  # geosim.interface.Interface
+    facets: object  # geosim.interface.Facets
+    core_facets: np.ndarray  # (n_f,) bool: facets on faces of core elements
+    n_spheres: int
+    packing_hit: bool
+
+
+def attach_de(tm, cache_dir: str | Path | None = None) -> DEPart:
+    """Pack the DE zone of ``tm.scene`` and build its spheres, facets and interface."""
+    from geosim.dem.solver import DESolver
+    from geosim.dem.state import make_materials, make_state
+    from geosim.interface import Interface, facets_from_mesh
+    from geosim.packing.commands import build_zone, zone_parameters
+    from geosim.packing.io import cached
+
+    scene, mesh = tm.scene, tm.mesh
+    zone = scene.de_zone
+    params = zone_parameters(scene)
+    cache = Path(cache_dir) if cache_dir is not None else Path(".geosim-cache")
+    pk, _, hit = cached(params, lambda: build_zone(scene), cache)
+    p, itf = zone.particles, zone.interface
+    mats = make_materials(
+        young=[p.kn, itf.kn], stiffness_ratio=[p.ks_kn, itf.ks_kn],
+        friction_deg=[p.friction, itf.friction], density=[p.density, p.density],
+        damping=[p.damping, p.damping],
+        rolling_stiffness=[p.rolling_stiffness, itf.rolling_stiffness],
+        rolling_plastic=[p.rolling_plastic, itf.rolling_plastic])
+    state = make_state(pk.position, pk.radius, mats, material=0, shape_factor=p.shape_factor)
+    d = scene.domain
+    lo = np.array([-d.width / 2, 0.0, -d.depth])
+    hi = np.array([d.width / 2, d.length, 1.0])
+    solver = DESolver(state, mats, gravity=(0.0, 0.0, -scene.solver.gravity),
+                      domain=(lo, hi), safety=scene.solver.safety)
+    facets = facets_from_mesh(mesh, face_sets=("de_boundary",), shell_sets=("lining",),
+                              material=1, flip_shells=True)
+    core = np.zeros(len(mesh.hex8), bool)
+    core[mesh.cell_sets["tunnel_core"]] = True
+    core_facets = (facets.facet_owner_kind == OWNER_HEX) & core[np.maximum(facets.facet_owner, 0)]
+    rolling = bool(p.rolling_stiffness > 0 or itf.rolling_stiffness > 0)
+    interface = Interface(facets, skin=0.4 * float(np.median(pk.radius)), with_rolling=rolling)
+    part = DEPart(solver, interface, facets, core_facets, int(state.n), hit)
+    set_facets(tm, part, keep_core=False)
+    return part
+
+
+def set_facets(tm, part: DEPart, keep_core: bool) -> None:
+    """Facets follow their elements; ``keep_core`` keeps the DE-section wall on (excavation)."""
+    model = tm.fe.model
+    part.facets.set_activation(hex_active=model.hex_active, shell_active=model.shell_active)
+    if keep_core:
+        part.facets.active[part.core_facets] = True
+        part.facets.refresh_topology()
+    part.interface.invalidate()
+
+
+def de_wall_followers(tm) -> tuple[np.ndarray, np.ndarray]:
+    """Wall nodes left without an active element, and the FE wall node each follows.
+
+    The wall rings of the sweep have the same nodes round them in the same angular order,
+    so a node follows the node at its place in the nearest ring that still has soil.
+    """
+    model, mesh = tm.fe.model, tm.mesh
+    used = np.zeros(mesh.n_nodes, bool)
+    used[mesh.hex8[model.hex_active].ravel()] = True
+    rings = tm.wall_rings
+    alive = [bool(used[r].all()) for r in rings]
+    ys = np.array([mesh.nodes[r[0], 1] for r in rings])
+    nodes, refs = [], []
+    for k, ring in enumerate(rings):
+        if alive[k]:
+            continue
+        cands = [j for j in range(len(rings)) if alive[j] and len(rings[j]) == len(ring)]
+        if not cands:
+            continue
+        j = min(cands, key=lambda j: abs(ys[j] - ys[k]))
+        nodes.append(ring)
+        refs.append(rings[j])
+    if not nodes:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(nodes), np.concatenate(refs)
+
+
+def follow(bc, state, nodes: np.ndarray, refs: np.ndarray) -> None:
+    """Prescribe ``nodes`` to move as ``refs`` in x and z, and not at all along y."""
+    if len(nodes) == 0:
+        return
+    bc.fixed[nodes] = True
+    bc.u_presc[nodes, 0] = state.u[refs, 0]
+    bc.u_presc[nodes, 1] = 0.0
+    bc.u_presc[nodes, 2] = state.u[refs, 2]
+
+
+def remove_void(part: DEPart, centre, radius: float) -> int:
+    """Switch off the spheres whose centres lie within ``radius`` of ``centre``."""
+    s = part.solver.state
+    inside = s.active & (np.linalg.norm(s.pos - np.asarray(centre, float), axis=1) < radius)
+    idx = np.flatnonzero(inside)
+    if len(idx):
+        part.solver.deactivate(idx)
+        part.interface.invalidate()
+    return len(idx)

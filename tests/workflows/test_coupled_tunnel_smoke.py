@@ -1,0 +1,51 @@
+"""The coupled tunnel pipeline end to end, a few steps per stage: plumbing, not equilibrium.
+
+Equilibrium of the coupled stages takes far more steps than a test can afford (see the
+issue notes); this checks that every stage runs on the FE-DE system without a non-finite
+value, that facets follow the stages, and that the void stages remove exactly the spheres
+inside each radius.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geosim.scene.load import load_scene
+from geosim.stages.tunnel import run_stages
+
+
+def test_all_stages_run_on_the_coupled_system(tmp_path):
+    scene = load_scene("tunnel_quick", [
+        "de_zone.subzones[0].radius_mean=0.25", "de_zone.porosity=0.45",
+        "solver.max_steps=120", "stages[3].radii=[0.5, 1.0]",
+    ])
+    seen = []
+
+    def on_stage(tm, rec):
+        st = tm.de.solver.state
+        fac = tm.de.facets
+        seen.append({
+            "name": rec.name, "active": int(st.n_active),
+            "finite": bool(np.isfinite(tm.fe.state.u).all() and np.isfinite(st.pos).all()),
+            "core_facets_on": bool(fac.active[tm.de.core_facets].any()),
+            "shell_facets_on": bool(fac.active[fac.facet_owner_kind == 2].any()),
+            "removed": rec.notes.get("spheres_removed"),
+            "converged": rec.result.converged, "steps": rec.result.steps,
+        })
+
+    tm = run_stages(scene, on_stage=on_stage, cache_dir=tmp_path / "cache")
+    names = [s["name"] for s in seen]
+    assert names == ["initial", "excavate", "line", "void_0.5", "void_1"]
+    assert all(s["finite"] for s in seen)
+    assert all(s["steps"] <= 120 for s in seen)
+    by = {s["name"]: s for s in seen}
+    # The DE-section wall stays on while the core goes, and hands over to the lining.
+    assert by["initial"]["core_facets_on"] and not by["initial"]["shell_facets_on"]
+    assert by["excavate"]["core_facets_on"] and not by["excavate"]["shell_facets_on"]
+    assert not by["line"]["core_facets_on"] and by["line"]["shell_facets_on"]
+    # Void stages: the spheres removed are those inside each radius at that moment.
+    assert by["void_0.5"]["removed"] >= 0 and by["void_1"]["removed"] > 0
+    assert by["void_1"]["active"] == by["void_0.5"]["active"] - by["void_1"]["removed"]
+    st = tm.de.solver.state
+    centre = np.array(scene.stages[3].centre)
+    assert not (st.active & (np.linalg.norm(st.pos - centre, axis=1) < 1.0 - 0.3)).any()
