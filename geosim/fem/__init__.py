@@ -34,6 +34,7 @@ from geosim.fem.relaxation import Relaxation, RelaxationResult, StepInfo, solve,
 __all__ = [
     "BoundaryConditions", "ELASTIC", "MOHR_COULOMB", "Material", "MaterialTable", "FEModel",
     "FEState", "build_model", "geostatic_stress", "hex_stress", "internal_forces", "new_state",
-    "physical_mass", "reset_displacements", "set_active", "set_initial_stress", "shell_resultants", "stiffness_bounds",
+    "physical_mass", "reset_displacements", "set_active", "set_initial_stress",
+    "shell_resultants", "stiffness_bounds",
     "Relaxation", "RelaxationResult", "StepInfo", "solve", "solve_path",
 ]
