@@ -135,6 +135,10 @@ class Relaxation:
         self.length = float(np.sqrt(s.area.mean())) if s.n else 1.0
         self.steps = 0
         self.ke_peak = 0.0
+        self.ref_force = 0.0  # norm of the applied/reaction force of the last step, N
+        # largest Gerschgorin row: an energy scale ref_force^2 / k_max for "at rest"
+        kr = float(rr.max()) / self.length**2 if rr.size else 0.0
+        self.k_max = max(float(rt.max()) if rt.size else 0.0, kr, 1e-300)
         self._status_t = np.zeros((n, 3), np.uint8)
         self._status_r = np.zeros((r, 3), np.uint8)
         self._bc_id = None
@@ -192,6 +196,7 @@ class Relaxation:
             raise StabilityError(f"FE relaxation became non-finite at step {self.steps} "
                                  f"(dt = {dt:.4g}, c = {self.c:.4g})")
         self.ke_peak = max(self.ke_peak, ke)
+        self.ref_force = ref
         ratio = res / ref if ref > 0 else (0.0 if res == 0 else math.inf)
         return StepInfo(ratio, ke, self.c)
 
@@ -207,7 +212,8 @@ def solve(model: FEModel, state: FEState, bc: BoundaryConditions, tol: float = 1
     """Relax to static equilibrium: loop :meth:`Relaxation.step` until converged.
 
     Converged when the out-of-balance force ratio ||P - F||/max(||P||, ||R||) < ``tol``
-    and the kinetic energy over its peak in this solve < ``tol_ke``. Never raises on
+    and the kinetic energy over its peak in this solve < ``tol_ke`` (a peak below
+    1e-20 of the energy scale ||P||^2 / max_i sum_j |K_ij| counts as at rest). Never raises on
     non-convergence: ``result.converged`` is False and the message says so.
 
     Parameters
@@ -243,7 +249,11 @@ def solve(model: FEModel, state: FEState, bc: BoundaryConditions, tol: float = 1
                 bc_run.u_presc[:] = bc.u_presc
                 bc_run.rot_presc[:] = bc.rot_presc
         info = rel.step(bc_run)
-        ke_ratio = info.kinetic_energy / rel.ke_peak if rel.ke_peak > 0 else 0.0
+        # a model that starts in equilibrium only ever has round-off kinetic energy:
+        # its ratio to a round-off peak means nothing, so compare with an energy scale
+        e_scale = rel.ref_force**2 / rel.k_max
+        ke_ratio = (info.kinetic_energy / rel.ke_peak
+                    if rel.ke_peak > 1e-20 * e_scale else 0.0)
         if k >= max(min_steps, ramp + 1) and info.force_ratio < tol and ke_ratio < tol_ke:
             break
     wall = time.perf_counter() - t0
