@@ -243,6 +243,51 @@ def calibrate(scene: str, output: str, max_iter: int, overrides: tuple[str, ...]
 
 
 @main.command()
+@click.argument("results", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False), default=None,
+              help="Folder for the pictures (default: beside RESULTS).")
+def plot(results: str, output: str | None) -> None:
+    """Draw the charts of a RESULTS.nc file written by geosim run.
+
+    Lining forces round the lining at the middle section (thrust, shear, moment, one line
+    per stage), the polar lining diagrams, the surface settlement trough with its Gaussian
+    fit and the volume loss it implies, the convergence of each stage, and, with void
+    stages, the lining forces against the void size (R_v / pi D). Off-screen PNGs.
+    """
+    import tomllib
+    from pathlib import Path
+
+    from geosim.plot.charts import plot_results
+    from geosim.results.export import open_results
+
+    ds = open_results(results)
+    try:
+        diameter = tomllib.loads(ds.attrs.get("scene", ""))["tunnel"]["diameter"]
+    except (tomllib.TOMLDecodeError, KeyError, TypeError):
+        diameter = None
+    out = Path(output) if output else Path(results).parent
+    for p in plot_results(ds, out, diameter):
+        click.echo(f"wrote {p}")
+
+
+@main.command(name="export")
+@click.argument("results", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "output", type=click.Path(file_okay=False), default="vtk",
+              show_default=True, help="Folder for the .vtu files and the .pvd collection.")
+def export_cmd(results: str, output: str) -> None:
+    """Export a RESULTS.nc file to VTK for ParaView: one .vtu per stage and results.pvd.
+
+    Point data: displacement (m). Cell data: stress (Pa, xx yy zz xy yz zx, tension
+    positive) and active (0 for excavated elements). Open results.pvd in ParaView to step
+    through the stages.
+    """
+    from geosim.results.export import export_vtk
+
+    for p in export_vtk(results, output):
+        click.echo(f"wrote {p}")
+
+
+@main.command()
 @click.option("--quick", is_flag=True,
               help="Coarse resolutions only (a few minutes); the full run is what docs/ shows.")
 @click.option("-o", "--output", "output", type=click.Path(file_okay=False), default="verify",

@@ -57,6 +57,8 @@ class ResultsLayout:
     probe_names: list[str]
     node_position: np.ndarray  # (n_node, 3) m
     surface_x: np.ndarray  # (n_surface_x,) m
+    element_nodes: np.ndarray | None = None  # (n_element, 8) hex8 connectivity (VTK order)
+    shell_nodes: np.ndarray | None = None  # (n_shell, 4) lining quad4 connectivity
 
 
 def _var(dims, data, units: str, long_name: str, **attrs):
@@ -101,6 +103,12 @@ def build_dataset(layout: ResultsLayout, snaps: list[StageSnapshot], scene_toml:
                                "mean element stress (tension positive)"),
         "node_position": _var(("node", "component"), layout.node_position, "m",
                               "reference node coordinates"),
+        **({"element_nodes": _var(("element", "corner"), layout.element_nodes.astype(np.int64),
+                                  "1", "hex8 node indices (VTK order)")}
+           if layout.element_nodes is not None else {}),
+        **({"shell_nodes": _var(("shell", "shell_corner"), layout.shell_nodes.astype(np.int64),
+                                "1", "lining quad4 node indices")}
+           if layout.shell_nodes is not None else {}),
         "stage_converged": _var(("stage",), np.array([s.converged for s in snaps]), "1",
                                 "stage reached equilibrium within its step limit"),
         "stage_steps": _var(("stage",), np.array([s.steps for s in snaps], np.int64), "1",
@@ -143,5 +151,11 @@ def write_dataset(ds, path) -> None:
 
     enc = {name: {"zlib": True, "complevel": 4} for name, v in ds.data_vars.items()
            if v.dtype.kind == "f" and v.size > 1000}
+    # Strings as fixed-length character arrays: HDF5's variable-length string conversion
+    # was seen to crash (SIGSEGV in H5T__conv_vlen) when a file was reopened in a process
+    # that had also loaded VTK; char arrays avoid that code path.
+    for name, v in {**ds.data_vars, **ds.coords}.items():
+        if v.dtype.kind in ("O", "U"):
+            enc[name] = {"dtype": "S1"}
     with atomic_path(path, suffix=".nc") as tmp:
         ds.to_netcdf(tmp, engine="netcdf4", encoding=enc)

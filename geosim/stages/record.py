@@ -23,7 +23,7 @@ def tunnel_layout(scene: TunnelScene, mesh) -> tuple[ResultsLayout, np.ndarray]:
     line = surface[np.abs(ys - y_line) < 1e-9]
     line = line[np.argsort(mesh.nodes[line, 0])]
     return ResultsLayout(sections, angles, list(scene.probes), mesh.nodes.copy(),
-                         mesh.nodes[line, 0].copy()), line
+                         mesh.nodes[line, 0].copy(), mesh.hex8.copy(), mesh.quad4.copy()), line
 
 
 def _middle_y(scene: TunnelScene) -> float:
