@@ -116,6 +116,24 @@ def shell_geometry(x, conn, out_frame, out_xl, out_b, out_area, out_gam, out_hal
 
 
 @njit(cache=True)
+def shell_point_update(kind, sp, d0, d1, d2, d3, d4, E, nu):
+    """Stress update at one thickness point (the pluggable part of the shell), in place.
+
+    sp (5,) = (s_xx, s_yy, s_xy, s_xz, s_yz) in the element frame, Pa; d0..d4 the strain
+    increments (engineering shears). Elastic plane stress with transverse shear
+    (factor 5/6) for every kind today; a plastic lining law adds a branch on ``kind``.
+    """
+    G = E / (2.0 * (1.0 + nu))
+    q = E / (1.0 - nu * nu)
+    sp[0] += q * (d0 + nu * d1)
+    sp[1] += q * (nu * d0 + d1)
+    sp[2] += G * d2
+    sp[3] += SHEAR_FACTOR * G * d3
+    sp[4] += SHEAR_FACTOR * G * d4
+    _ = kind
+
+
+@njit(cache=True)
 def _shell_element(ul, E, nu, t, xl, b, area, gam, half, zg, wg, hg_scale, drill,
                    stress, strain, res, fl, update):
     """Local nodal forces fl (4, 6) of one element from local DOFs ul (4, 6).
@@ -125,7 +143,6 @@ def _shell_element(ul, E, nu, t, xl, b, area, gam, half, zg, wg, hg_scale, drill
     incrementally when ``update``; ``res`` (8,) receives N, M, Q per unit length.
     """
     G = E / (2.0 * (1.0 + nu))
-    q = E / (1.0 - nu * nu)
     # projected (warping-corrected) in-plane displacements
     em0 = 0.0
     em1 = 0.0
@@ -166,12 +183,7 @@ def _shell_element(ul, E, nu, t, xl, b, area, gam, half, zg, wg, hg_scale, drill
             d2 = e2 - st[2]
             d3 = gxz - st[3]
             d4 = gyz - st[4]
-            # pluggable point update; elastic plane stress with transverse shear
-            sp[0] += q * (d0 + nu * d1)
-            sp[1] += q * (nu * d0 + d1)
-            sp[2] += G * d2
-            sp[3] += SHEAR_FACTOR * G * d3
-            sp[4] += SHEAR_FACTOR * G * d4
+            shell_point_update(0, sp, d0, d1, d2, d3, d4, E, nu)
             st[0] = e0
             st[1] = e1
             st[2] = e2
