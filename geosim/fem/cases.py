@@ -323,12 +323,13 @@ def prandtl(c: float, phi_deg: float) -> float:
 def run_footing(phi: float = 0.0, c: float = 10e3, n_fine: int = 8, B: float = 2.0,
                 E: float = 10e6, nu: float = 0.3, settle: float = 0.06, n_inc: int = 24,
                 tol: float = 1e-4, damping="adaptive", ramp: int = 100,
-                integration: str = "one_point", max_steps: int = 100_000) -> dict:
+                integration: str = "one_point", max_steps: int = 100_000,
+                psi: float | None = None) -> dict:
     """Smooth rigid strip footing (width B) on weightless Mohr-Coulomb ground, plane strain.
 
     Half model: footing on 0 <= x <= B/2 at z = 0, domain 5 B wide and 3 B deep, one
     element thick in y with rollers; associated flow (psi = phi) as Prandtl's solution
-    assumes. The footing's nodes are pushed down (horizontal motion free: smooth) in
+    assumes, unless ``psi`` is given. The footing's nodes are pushed down (horizontal motion free: smooth) in
     ``n_inc`` equal increments to a settlement ``settle * B``; the footing pressure is the
     reaction over the footing area. The limit load is the pressure of the last increment.
     """
@@ -342,7 +343,7 @@ def run_footing(phi: float = 0.0, c: float = 10e3, n_fine: int = 8, B: float = 2
     mesh.nodes[:, 0] = xs[ix]
     # k = 0 is the bottom (z = -3B), k = nz the surface; fine cells at the top
     mesh.nodes[:, 2] = -zs[nz - iz]
-    mat = Material(E=E, nu=nu, kind="mohr_coulomb", c=c, phi=phi, psi=phi)
+    mat = Material(E=E, nu=nu, kind="mohr_coulomb", c=c, phi=phi, psi=phi if psi is None else psi)
     model = build_model(mesh, [mat], integration=integration)
     st = new_state(model)
     top = np.flatnonzero(np.isclose(mesh.nodes[:, 2], 0.0))
