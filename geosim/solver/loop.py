@@ -78,11 +78,20 @@ class CoupledLoop:
         Sphere degrees of freedom held at their current values (translations x, y, z,
         then rotations about x, y, z), e.g. a plane of symmetry. Their velocities are kept
         at zero and their force components are reactions, left out of the unbalanced force.
+    fe_mass : {"physical", "scaled"}
+        With spheres present: the FE's density-lumped mass (its Gerschgorin bound enters
+        the step), or, for statics, masses scaled per DOF to its stiffness row sum (and
+        its contact springs), m_i = (α/4) (Σ_j |K_ij| + k_contact) Δt², so that the
+        finite elements never limit the step the spheres need (Underwood's mass scaling at
+        the spheres' time step). Equilibrium is the same; only the path to it differs.
     """
 
     def __init__(self, fe: FEPart | None = None, de=None, interface=None,
                  facet_material: int = 0, safety: float = 0.8, dt: float | None = None,
-                 sphere_fixed: np.ndarray | None = None):
+                 sphere_fixed: np.ndarray | None = None, fe_mass: str = "physical"):
+        if fe_mass not in ("physical", "scaled"):
+            raise SolverError(f"fe_mass must be 'physical' or 'scaled', got {fe_mass!r}")
+        self._scaled = fe_mass == "scaled" and fe is not None and de is not None
         if fe is None and de is None:
             raise SolverError("nothing to solve: the scene has neither elements nor spheres")
         if interface is not None and (fe is None or de is None):
@@ -127,6 +136,9 @@ class CoupledLoop:
             interface.build(s.pos, s.radius, s.active)
             self._itf_builds = interface.n_builds
             bounds.update(self._contact_bounds(Relaxation(fe.model, fe.state, mass="physical")))
+        if self._scaled:
+            for key in [k for k in bounds if k.startswith("finite elements")]:
+                del bounds[key]  # scaled masses follow the step instead
         self.bounds = bounds
         crit = min(bounds.values())
         if fe is not None and de is None:
@@ -138,7 +150,11 @@ class CoupledLoop:
             raise SolverError(f"time step {dt:.4g} s exceeds the stable bound {crit:.4g} s "
                               f"set by the {which}")
         self.dt = dt
-        if fe is not None:
+        if fe is not None and self._scaled:
+            self.relax = Relaxation(fe.model, fe.state, mass="fictitious")
+            self._scale_masses()
+            self._f_add = np.zeros((fe.model.n_nodes, 3))
+        elif fe is not None:
             self.relax = Relaxation(fe.model, fe.state, mass=self._fe_mass, dt=dt)
             self.dt = self.relax.dt
             self._f_add = np.zeros((fe.model.n_nodes, 3))
@@ -158,6 +174,47 @@ class CoupledLoop:
             self._fix_pos = np.where(fix[:, :3], de.state.pos, 0.0)
 
     # ------------------------------------------------------------------ time step
+    def _contact_node_stiffness(self) -> np.ndarray:
+        """Upper bound of the candidate sphere-facet springs on each FE node, (n_nodes,) N/m."""
+        from geosim.interface import interface_stiffness
+
+        de, itf, fe = self.de, self.interface, self.fe
+        n = fe.model.n_nodes
+        s, fac = de.state, itf.facets
+        n_s = itf.seg_start.shape[0] - 1
+        if itf.cand_facet.shape[0] == 0 or n_s != s.n:
+            return np.zeros(n)
+        sph = np.repeat(np.arange(n_s), np.diff(itf.seg_start))
+        k = interface_stiffness(s.radius, s.material, de.materials,
+                                self.facet_material).max(axis=1)
+        tri = fac.tri[itf.cand_facet]
+        nodes = []
+        for j in range(3):
+            loc = tri[:, j]
+            is_c = loc >= fac.n_loc
+            nodes.append(np.where(is_c, -1, fac.node_ids[np.where(is_c, 0, loc)]))
+            q = np.where(is_c, loc - fac.n_loc, 0)
+            for a in range(4):
+                nodes.append(np.where(is_c, fac.node_ids[fac.quads[q, a]], -1))
+        pair_s = np.concatenate([sph] * len(nodes))
+        pair_n = np.concatenate(nodes)
+        keep = pair_n >= 0
+        key = np.unique(pair_s[keep] * n + pair_n[keep])
+        return np.bincount(key % n, 2.0 * k[key // n], minlength=n)
+
+    def _scale_masses(self) -> None:
+        """FE masses for the current step: m = (α/4)(rows + contact springs) Δt² (statics)."""
+        from geosim.fem.relaxation import ALPHA_FICTITIOUS
+
+        rel, dt = self.relax, float(self.dt)
+        k_node = self._contact_node_stiffness() if self.interface is not None else 0.0
+        rt = rel.rows_t + np.asarray(k_node)[:, None] * (rel.rows_t > 0)
+        rel.m_t = ALPHA_FICTITIOUS / 4.0 * rt * dt * dt
+        rel.m_r = ALPHA_FICTITIOUS / 4.0 * rel.rows_r * dt * dt
+        rel.dt = dt
+        rel.dt_crit = math.sqrt(ALPHA_FICTITIOUS) * dt
+        rel._bc_id = None  # masses changed: recompute the DOF status
+
     def _contact_bounds(self, relax) -> dict[str, float]:
         """Stable steps with every candidate sphere-facet spring acting (eqs. 19-21).
 
@@ -220,7 +277,11 @@ class CoupledLoop:
             return
         self._itf_builds = itf.n_builds
         b = self._contact_bounds(self.relax)
+        if self._scaled:
+            b = {k: v for k, v in b.items() if not k.startswith("finite elements")}
         if not b:
+            if self._scaled:
+                self._scale_masses()
             return
         crit = min(b.values())
         if self._safety * crit < self.dt:
@@ -230,6 +291,8 @@ class CoupledLoop:
             self.dt = self._safety * crit
             self.relax.dt = self.dt
             self.de.dt = self.dt
+        if self._scaled:
+            self._scale_masses()
         self.bounds.update(b)
 
     # ------------------------------------------------------------------ one step

@@ -138,7 +138,8 @@ def _loop(tm: TunnelModel) -> CoupledLoop:
     if tm.de is None:
         return CoupledLoop(fe=tm.fe, safety=tm.scene.solver.safety)
     return CoupledLoop(fe=tm.fe, de=tm.de.solver, interface=tm.de.interface, facet_material=1,
-                       safety=tm.scene.solver.safety, dt=tm.scene.solver.time_step)
+                       safety=tm.scene.solver.safety, dt=tm.scene.solver.time_step,
+                       fe_mass="scaled")
 
 
 def _run(tm: TunnelModel, loop: CoupledLoop, stage, progress, stop=None) -> StageResult:
