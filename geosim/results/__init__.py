@@ -1,1 +1,4 @@
-"""geosim.results."""
+"""Results: the netCDF layout, lining forces, VTK export, and the ``ds.geosim`` accessor.
+
+Importing :mod:`geosim.results.accessor` registers ``xarray.Dataset.geosim``.
+"""
