@@ -125,6 +125,72 @@ register(Case(
 ))
 
 
+# ------------------------------------------------------------------ coupled (paper sect. 4)
+
+
+def _sphere_on(kind: str, damping: float) -> dict:
+    import time
+
+    from geosim.fem.cases import navier_plate_centre, timoshenko_clamped_udl
+    from geosim.scene.load import load_scene
+    from geosim.stages.structures import (
+        build_structure,
+        centre_deflection,
+        navier_plate_point_centre,
+        timoshenko_clamped_point,
+    )
+
+    scene = load_scene(f"{kind}_sphere")
+    run = build_structure(scene, damping=damping)
+    t0 = time.perf_counter()
+    run.result = run.loop.run(scene.solver.force_tolerance, scene.solver.energy_tolerance, 40_000)
+    wall = time.perf_counter() - t0
+    w = centre_deflection(run)
+    load = scene.stages[0].pressure
+    if kind == "beam":
+        b = scene.beam
+        m = scene.materials[b.material]
+        ref = (timoshenko_clamped_udl(b.length, b.width, b.height, m.young, m.poisson, load * b.width)
+               + timoshenko_clamped_point(b.length, b.width, b.height, m.young, m.poisson,
+                                          scene.sphere.weight))
+        inputs = {"L": b.length, "b": b.width, "h": b.height, "mesh": list(b.elements)}
+    else:
+        p = scene.plate
+        m = scene.materials[p.material]
+        ref = (navier_plate_centre(p.size[0], p.thickness, m.young, m.poisson, load)
+               + navier_plate_point_centre(p.size[0], p.thickness, m.young, m.poisson,
+                                           scene.sphere.weight))
+        inputs = {"a": p.size[0], "t": p.thickness, "mesh": list(p.elements)}
+    inputs.update(E=m.young, nu=m.poisson, pressure=load, sphere_weight=scene.sphere.weight,
+                  cundall_damping=damping)
+    return {"value": w, "reference": ref, "error": w / ref - 1.0, "steps": run.result.steps,
+            "wall": wall, "inputs": inputs, "converged": run.result.converged}
+
+
+register(Case(
+    name="coupled_sphere_on_beam",
+    reference="midspan deflection: clamped Timoshenko beam, uniform load + midspan point "
+              "load (the sphere's weight) after the sphere rolls to midspan (paper sect. 4.1)",
+    run=lambda c: _sphere_on("beam", c),
+    quick=[0.3],
+    full=[0.1, 0.3, 0.6],
+    target=None,
+    tolerance=0.01,
+    tags=("coupled",),
+))
+
+register(Case(
+    name="coupled_sphere_on_plate",
+    reference="centre deflection: Navier series, uniform + central point load (paper sect. 4.2)",
+    run=lambda c: _sphere_on("plate", c),
+    quick=[0.3],
+    full=[0.1, 0.3, 0.6],
+    target=None,
+    tolerance=0.005,
+    tags=("coupled",),
+))
+
+
 def passes(case: Case, resolution, error: float) -> bool | None:
     """Whether a record meets the case's tolerance (None where no tolerance applies)."""
     applies = case.target is None or _same(resolution, case.target)
