@@ -324,12 +324,15 @@ def run_footing(phi: float = 0.0, c: float = 10e3, n_fine: int = 8, B: float = 2
                 E: float = 10e6, nu: float = 0.3, settle: float = 0.06, n_inc: int = 24,
                 tol: float = 1e-4, damping="adaptive", ramp: int = 100,
                 integration: str = "one_point", max_steps: int = 100_000,
-                psi: float | None = None) -> dict:
+                psi: float | None = None, surcharge: float = 0.0) -> dict:
     """Smooth rigid strip footing (width B) on weightless Mohr-Coulomb ground, plane strain.
 
     Half model: footing on 0 <= x <= B/2 at z = 0, domain 5 B wide and 3 B deep, one
     element thick in y with rollers; associated flow (psi = phi) as Prandtl's solution
-    assumes, unless ``psi`` is given. The footing's nodes are pushed down (horizontal motion free: smooth) in
+    assumes, unless ``psi`` is given. An optional ``surcharge`` (Pa) acts on the surface
+    beside the footing and is applied with an initial stress in equilibrium with it
+    (sigma_zz = sigma_xx = sigma_yy = -surcharge); the reference is then
+    c N_c + surcharge N_q. The footing's nodes are pushed down (horizontal motion free: smooth) in
     ``n_inc`` equal increments to a settlement ``settle * B``; the footing pressure is the
     reaction over the footing area. The limit load is the pressure of the last increment.
     """
@@ -350,6 +353,13 @@ def run_footing(phi: float = 0.0, c: float = 10e3, n_fine: int = 8, B: float = 2
     foot = top[mesh.nodes[top, 0] <= B / 2 + 1e-9]
     bc = (BoundaryConditions.empty(model).fix("ymin", "y").fix("ymax", "y").fix("xmin", "x")
           .fix("xmax", "x").fix("zmax", "z"))
+    if surcharge > 0:
+        from geosim.fem.model import set_initial_stress
+
+        faces = mesh.face_sets["zmax"]
+        beside = faces[mesh.nodes[faces, 0].mean(axis=1) > B / 2]
+        bc.pressure(beside, surcharge)
+        set_initial_stress(model, st, np.array([-surcharge] * 3 + [0.0] * 3))
     from geosim.fem.relaxation import Relaxation
 
     rel = Relaxation(model, st, damping=damping)
@@ -365,6 +375,10 @@ def run_footing(phi: float = 0.0, c: float = 10e3, n_fine: int = 8, B: float = 2
         settlements.append(settle * B * k / n_inc)
     wall = time.perf_counter() - t0
     ref = prandtl(c, phi)
+    if surcharge > 0:
+        p_ = math.radians(phi)
+        nq = math.exp(math.pi * math.tan(p_)) * math.tan(math.pi / 4 + p_ / 2) ** 2
+        ref += surcharge * nq
     q = pressures[-1]
     return {"value": q, "reference": ref, "error": q / ref - 1.0, "pressures": np.array(pressures),
             "settlements": np.array(settlements), "elements": model.hex.n, "steps": steps,
