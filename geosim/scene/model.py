@@ -290,6 +290,10 @@ class Solver(Strict):
     force_tolerance: Annotated[float, Field(gt=0, lt=1)] = Field(
         1e-4, description="unbalanced-force ratio at equilibrium"
     )
+    de_force_tolerance: Annotated[float, Field(gt=0, lt=1)] = Field(
+        1e-2, description="the spheres' own unbalanced-force ratio at equilibrium (mean "
+        "resultant over mean contact force, as YADE's unbalancedForce)"
+    )
     energy_tolerance: Annotated[float, Field(gt=0, lt=1)] = Field(
         1e-6, description="kinetic-energy ratio at equilibrium"
     )

@@ -375,18 +375,27 @@ class CoupledLoop:
     def run(self, force_tol: float, energy_tol: float, max_steps: int,
             check_every: int = 50, min_steps: int = 20,
             progress: Callable[[int, float, float], None] | None = None,
-            stop: Callable[[int, float, float], bool] | None = None) -> StageResult:
+            stop: Callable[[int, float, float], bool] | None = None,
+            de_force_tol: float | None = None) -> StageResult:
         """Step to equilibrium or ``max_steps``; never raises on non-convergence.
 
-        ``progress(step, force_ratio, energy_ratio)`` is called at every check;
+        Without ``de_force_tol`` the largest of the FE and DE unbalanced-force ratios must
+        fall below ``force_tol`` and the total kinetic energy over its peak below
+        ``energy_tol``. With it, the spheres are judged by their own (YADE-style) ratio
+        against ``de_force_tol`` and the energy criterion applies to the finite elements:
+        a granular assembly never stops rearranging to the FE's 1e-4, and its kinetic
+        energy comes in bursts. ``progress(step, ratio, energy_ratio)`` receives the ratio
+        on the FE scale (the DE one times force_tol / de_force_tol when those differ);
         ``stop(...)`` returning True ends the run there (e.g. a target reached).
         """
         from geosim.dem.measure import kinetic_energy
 
         t0 = time.perf_counter()
-        ke_peak = 0.0
+        ke_peak = ke_fe_peak = 0.0
         hist_k, hist_f = [], []
         ratio = e_ratio = math.inf
+        fr = de_ratio = math.inf
+        split = de_force_tol is not None and self.de is not None
         k = 0
         if self.fe is not None:
             self.relax.ke_peak = 0.0
@@ -402,9 +411,14 @@ class CoupledLoop:
             ke = ke_fe + (kinetic_energy(self.de.state) if self.de is not None else 0.0)
             if not math.isfinite(ke):
                 raise StabilityError(f"non-finite kinetic energy at step {self.steps}")
-            ke_peak = max(ke_peak, ke)
-            e_ratio = ke / ke_peak if ke_peak > 0 else 0.0
-            ratio = max(fr, de_ratio)
+            if split:
+                ke_fe_peak = max(ke_fe_peak, ke_fe)
+                e_ratio = ke_fe / ke_fe_peak if ke_fe_peak > 0 else 0.0
+                ratio = max(fr, de_ratio * force_tol / de_force_tol)
+            else:
+                ke_peak = max(ke_peak, ke)
+                e_ratio = ke / ke_peak if ke_peak > 0 else 0.0
+                ratio = max(fr, de_ratio)
             hist_k.append(k)
             hist_f.append(ratio)
             if progress is not None:
@@ -415,9 +429,15 @@ class CoupledLoop:
                 break
         wall = time.perf_counter() - t0
         ok = self._converged(ratio, e_ratio, force_tol, energy_tol)
+        if split:
+            measure = (f"FE unbalanced-force ratio {fr:.3g} (tol {force_tol:g}), DE "
+                       f"{de_ratio:.3g} (tol {de_force_tol:g}), FE kinetic-energy ratio "
+                       f"{e_ratio:.3g} (tol {energy_tol:g})")
+        else:
+            measure = (f"unbalanced-force ratio {ratio:.3g} (tol {force_tol:g}), "
+                       f"kinetic-energy ratio {e_ratio:.3g} (tol {energy_tol:g})")
         msg = (f"{'converged' if ok else 'NOT converged'} after {k} steps in {wall:.3g} s "
-               f"(dt = {self.dt:.3g} s): unbalanced-force ratio {ratio:.3g} "
-               f"(tol {force_tol:g}), kinetic-energy ratio {e_ratio:.3g} (tol {energy_tol:g})")
+               f"(dt = {self.dt:.3g} s): {measure}")
         return StageResult(ok, k, wall, float(ratio), float(e_ratio), float(self.dt), msg,
                            np.asarray(hist_k, np.int64), np.asarray(hist_f))
 

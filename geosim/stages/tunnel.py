@@ -145,7 +145,8 @@ def _loop(tm: TunnelModel) -> CoupledLoop:
 def _run(tm: TunnelModel, loop: CoupledLoop, stage, progress, stop=None) -> StageResult:
     s = tm.scene.solver
     return loop.run(s.force_tolerance, s.energy_tolerance, stage.max_steps or s.max_steps,
-                    progress=progress, stop=stop)
+                    progress=progress, stop=stop,
+                    de_force_tol=s.de_force_tolerance if tm.de is not None else None)
 
 
 def stage_initial(tm: TunnelModel, stage: InitialStage, progress=None) -> StageRecord:
