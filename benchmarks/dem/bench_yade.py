@@ -101,7 +101,10 @@ def main(argv=None):
     ap.add_argument("--warm", type=int, default=300)
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--rolling", action="store_true")
-    ap.add_argument("--skip-deposition", action="store_true")
+    ap.add_argument("--skip-deposition", action="store_true",
+                    help="no YADE deposition (physics comparison) this run")
+    ap.add_argument("--reuse-deposition", action="store_true",
+                    help="load geosim's settled packing from the last run with the same n0")
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
     report = dict(command=" ".join(sys.argv), deposition=None, dense=[])
@@ -110,11 +113,17 @@ def main(argv=None):
     cache = os.path.join(tempfile.gettempdir(), f"geosim_dep_{a.n0}_{a.dep_steps}.npz")
     # ---------------------------------------------------------------- deposition
     numba.set_num_threads(1)
-    st, mats, walls = geosim_setup(scene)
+    if a.reuse_deposition and os.path.exists(cache):
+        g_pos = np.load(cache)["pos"]
+        a.skip_deposition = True
+        print("reusing", cache, flush=True)
+    else:
+        g_pos = None
+    st, mats, walls = geosim_setup(scene, g_pos)
     sol = dem.DESolver(st, mats, walls, dt=scene["dt"], gravity=scene["gravity"],
                        skin=scene["skin"], parallel=False)
     t0 = time.perf_counter()
-    sol.step(a.dep_steps)
+    sol.step(a.dep_steps if g_pos is None else 0)
     g_wall = time.perf_counter() - t0
     order = np.argsort(st.ids)
     g_pos = st.pos[order]

@@ -1,3 +1,4 @@
+# ruff: noqa: F821  (YADE injects its names: O, utils, FrictMat, ...)
 # Run by `yade -n -x -jN yade_side.py scene.json out.npz mode steps warmup`.
 # Builds the YADE scene from the same JSON description as geosim (see scene.py).
 import json
@@ -29,7 +30,7 @@ else:
         O.bodies.append(utils.wall(p, axis=ax, sense=0, material=mat))
 pos = scene["pos"]
 rad = scene["radius"]
-ids = O.bodies.append([utils.sphere(p, r, material=mat) for p, r in zip(pos, rad)])
+ids = O.bodies.append([utils.sphere(p, r, material=mat) for p, r in zip(pos, rad, strict=True)])
 if rolling:
     ig = [Ig2_Sphere_Sphere_ScGeom6D(), Ig2_Facet_Sphere_ScGeom6D()]
     ip = [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys()]

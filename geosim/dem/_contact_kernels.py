@@ -71,10 +71,12 @@ def _chunk(c, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
            out_torque):
     """Pairs of chunk c whose partner lies in chunk c-1, c or c+1."""
     n = pos.shape[0]
+    # partners must lie in chunks c-1 .. c+1: sphere range [start(c-1), start(c+2))
+    j_lo = max(c - 1, 0) * n // n_chunks
+    j_hi = min(c + 2, n_chunks) * n // n_chunks
     for p in range(chunk_pair_start[c], chunk_pair_start[c + 1]):
         j = pair_j[p]
-        cj = ((j + 1) * n_chunks - 1) // n
-        if cj < c - 1 or cj > c + 1:
+        if j < j_lo or j >= j_hi:
             continue
         _sphere_pair(p, pair_i[p], j, pos, vel, angvel, radius, material, young, ratio, tanf,
                      beta, eta, hist_s, hist_r, with_rolling, dt, out_force, out_torque)
