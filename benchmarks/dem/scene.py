@@ -28,7 +28,7 @@ def deposition_scene(n: int, r_mean: float = 0.01, seed: int = 0, rolling: bool 
     rho = 3070.0
     m_min = rho * 4 / 3 * np.pi * radius.min() ** 3
     k_max = young * radius.max()
-    dt = 0.2 * 2 * np.sqrt(m_min / k_max)
+    dt = (0.15 if rolling else 0.2) * 2 * np.sqrt(m_min / k_max)
     return dict(
         n=n, side=float(side), height=float(pos[:, 2].max() + 2 * r_mean),
         pos=pos.tolist(), radius=radius.tolist(),
