@@ -153,9 +153,13 @@ def mesh(scene: str | None, output: str, png: str | None, overrides: tuple[str, 
               help="Folder for the results (default: output.directory/<scene name> of the "
                    "scene, i.e. out/<name>).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors.")
+@click.option("--coupled", is_flag=True,
+              help="Run the coupled FE-DE stages of a scene with a DE zone (slow: minutes "
+                   "per stage); without it such a scene is meshed and summarised only.")
 @set_option
 @_scene_help
-def run(scene: str | None, output: str | None, quiet: bool, overrides: tuple[str, ...]) -> None:
+def run(scene: str | None, output: str | None, quiet: bool, coupled: bool,
+        overrides: tuple[str, ...]) -> None:
     """Run SCENE: the main job (the built-in tunnel_quick scene when none is given).
 
     Writes to the output folder the resolved scene (scene.toml), the mesh (mesh.vtu) and
@@ -167,7 +171,7 @@ def run(scene: str | None, output: str | None, quiet: bool, overrides: tuple[str
 
     sc = _load(scene, overrides)
     say = (lambda *_: None) if quiet else click.echo
-    result = run_scene(sc, output, say=say, progress=not quiet)
+    result = run_scene(sc, output, say=say, progress=not quiet, coupled=coupled)
     say(f"results in {result['directory']}")
 
 

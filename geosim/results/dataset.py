@@ -46,6 +46,8 @@ class StageSnapshot:
     history_force: np.ndarray = field(default_factory=lambda: np.zeros(0))
     volume_loss: float = float("nan")
     message: str = ""
+    particle_position: np.ndarray | None = None  # (n_particle, 3) m, in packing order
+    particle_active: np.ndarray | None = None  # (n_particle,) bool
 
 
 @dataclass
@@ -58,6 +60,7 @@ class ResultsLayout:
     node_position: np.ndarray  # (n_node, 3) m
     surface_x: np.ndarray  # (n_surface_x,) m
     element_nodes: np.ndarray | None = None  # (n_element, 8) hex8 connectivity (VTK order)
+    particle_radius: np.ndarray | None = None  # (n_particle,) m
     shell_nodes: np.ndarray | None = None  # (n_shell, 4) lining quad4 connectivity
 
 
@@ -129,6 +132,17 @@ def build_dataset(layout: ResultsLayout, snaps: list[StageSnapshot], scene_toml:
         "history_unbalanced_force": _var(("stage", "check"), padded("history_force", np.nan),
                                          "1", "unbalanced-force ratio at each check"),
     }
+    if layout.particle_radius is not None:
+        data_vars.update({
+            "particle_radius": _var(("particle",), layout.particle_radius, "m",
+                                    "sphere radius"),
+            "particle_position": _var(("stage", "particle", "component"),
+                                      np.stack([s.particle_position for s in snaps]), "m",
+                                      "sphere centre at the end of each stage"),
+            "particle_active": _var(("stage", "particle"),
+                                    np.stack([s.particle_active for s in snaps]), "1",
+                                    "sphere present in the stage (removed by a void: 0)"),
+        })
     coords = {
         "stage": ("stage", np.array([s.name for s in snaps], dtype=object)),
         "section": ("section", layout.sections, {"units": "m", "long_name": "axial position y"}),

@@ -59,6 +59,12 @@ def fe_snapshot(tm, record, layout: ResultsLayout, surface_line, probes) -> Stag
     r = record.result
     from geosim.stages.tunnel import volume_loss
 
+    particles = {}
+    if getattr(tm, "de", None) is not None:
+        st = tm.de.solver.state
+        order = np.argsort(st.ids)  # back to the packing's order
+        particles = {"particle_position": st.pos[order].copy(),
+                     "particle_active": st.active[order].copy()}
     return StageSnapshot(
         name=record.name, kind=record.kind, converged=r.converged, steps=r.steps,
         wall_time=r.wall_time, unbalanced_force=r.force_ratio,
@@ -67,4 +73,13 @@ def fe_snapshot(tm, record, layout: ResultsLayout, surface_line, probes) -> Stag
         history_step=r.history_step, history_force=r.history_force,
         volume_loss=volume_loss(tm) if record.kind != "initial" else 0.0,
         message=record.notes.get("message", r.message),
+        **particles,
     )
+
+
+def particle_radius(tm) -> np.ndarray | None:
+    """Sphere radii in the packing's order, or None without a DE zone."""
+    if getattr(tm, "de", None) is None:
+        return None
+    st = tm.de.solver.state
+    return st.radius[np.argsort(st.ids)].copy()

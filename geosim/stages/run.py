@@ -23,22 +23,33 @@ def output_directory(scene: AnyScene, output: str | Path | None) -> Path:
     return Path(output) if output is not None else Path(scene.output.directory) / scene.name
 
 
-def _run_fe_tunnel(scene, mesh, out: Path, say, progress: bool) -> list[dict]:
-    """Run the FE stages, write results.nc (atomically) and return a line per stage."""
+def _run_tunnel(scene, mesh, out: Path, say, progress: bool) -> list[dict]:
+    """Run the stages (FE, or FE-DE with a DE zone), write results.nc atomically, and
+    return a line per stage."""
     from geosim.results.dataset import build_dataset, write_dataset
     from geosim.scene.load import scene_to_toml
     from geosim.solver.progress import StageProgress
-    from geosim.stages.record import fe_snapshot, probe_nodes, tunnel_layout
-    from geosim.stages.tunnel import STAGES, build_tunnel
+    from geosim.stages.record import fe_snapshot, particle_radius, probe_nodes, tunnel_layout
+    from geosim.stages.tunnel import build_tunnel, run_one, stage_steps
 
     tm = build_tunnel(scene, mesh)
+    if scene.de_zone is not None and scene.de_zone.enabled:
+        from geosim.stages.coupled import attach_de
+
+        say("  packing the DE zone (cached by its parameters)")
+        tm.de = attach_de(tm, out / ".packing-cache")
+        say(f"  {tm.de.n_spheres:,} spheres"
+            + (" (from the cache)" if tm.de.packing_hit else ""))
     layout, line = tunnel_layout(scene, mesh)
+    layout.particle_radius = particle_radius(tm)
     probes = probe_nodes(scene, mesh)
     snaps, lines = [], []
-    for i, st in enumerate(scene.stages):
-        bar = StageProgress(f"  stage {i + 1}/{len(scene.stages)} {st.kind}",
+    steps = stage_steps(scene)
+    for i, (st, radius) in enumerate(steps):
+        label = st.kind if radius is None else f"void R = {radius:g} m"
+        bar = StageProgress(f"  stage {i + 1}/{len(steps)} {label}",
                             scene.solver.force_tolerance) if progress else None
-        rec = STAGES[st.kind](tm, st, bar)
+        rec = run_one(tm, st, radius, bar)
         if bar is not None:
             bar.close()
         tm.records.append(rec)
@@ -57,7 +68,8 @@ def _run_fe_tunnel(scene, mesh, out: Path, say, progress: bool) -> list[dict]:
 
 
 def run_scene(scene: AnyScene, output: str | Path | None = None,
-              say: Callable[[str], None] = print, progress: bool = False) -> dict:
+              say: Callable[[str], None] = print, progress: bool = False,
+              coupled: bool = False) -> dict:
     """Mesh ``scene``, write mesh.vtu, mesh.png, scene.toml and summary.json; return the summary."""
     from geosim.geometry.summary import describe
     from geosim.mesh.build import build_mesh
@@ -90,14 +102,14 @@ def run_scene(scene: AnyScene, output: str | Path | None = None,
     from geosim.scene.model import TunnelScene
 
     if isinstance(scene, TunnelScene):
-        if scene.de_zone is None or not scene.de_zone.enabled:
-            stages_run = _run_fe_tunnel(scene, mesh, out, say, progress)
+        if scene.de_zone is None or not scene.de_zone.enabled or coupled:
+            stages_run = _run_tunnel(scene, mesh, out, say, progress)
             files.append("results.nc")
         else:
             not_run = [st.kind for st in scene.stages]
-            say("  the coupled FE-DE stages of a scene with a DE zone are not wired into "
-                "'geosim run' yet; stages not run: " + ", ".join(not_run)
-                + " (set de_zone.enabled = false and drop the void stages for the FE run)")
+            say("  this scene has a DE zone: its coupled FE-DE stages take many minutes "
+                "(tunnel_quick: about 2 min per stage on 2 cores), so they run only with "
+                "--coupled; stages not run: " + ", ".join(not_run))
     summary = {
         "geosim_version": __version__,
         "scene": describe(scene, count_elements=False),

@@ -50,3 +50,25 @@ def test_all_stages_run_on_the_coupled_system(tmp_path):
     st = tm.de.solver.state
     centre = np.array(scene.stages[3].centre)
     assert not (st.active & (np.linalg.norm(st.pos - centre, axis=1) < 1.0 - 0.3)).any()
+
+
+def test_run_coupled_writes_particles_and_void_stages(tmp_path):
+    import xarray as xr
+
+    from geosim.stages.run import run_scene
+
+    scene = load_scene("tunnel_quick", [
+        "de_zone.subzones[0].radius_mean=0.25", "de_zone.porosity=0.45",
+        "solver.max_steps=60", "stages[3].radii=[0.75, 1.25]",
+    ])
+    summary = run_scene(scene, tmp_path, say=lambda *_: None, coupled=True)
+    assert [s["name"] for s in summary["stages_run"]] == ["initial", "excavate", "line",
+                                                          "void_0.75", "void_1.25"]
+    ds = xr.open_dataset(tmp_path / "results.nc")
+    n = ds.sizes["particle"]
+    assert ds.particle_position.dims == ("stage", "particle", "component")
+    assert (ds.particle_radius > 0).all() and n > 100
+    active = ds.particle_active.sum("particle").values
+    assert active[0] == n and active[-1] < active[2]  # the voids took spheres away
+    assert not ds.stage_converged.values.any()  # 60 steps: honestly not in equilibrium
+    assert np.isfinite(ds.lining_moment.sel(stage="void_1.25")).all()
