@@ -38,7 +38,9 @@ class NeighbourList:
     sort_every : int
         Spatially reorder the spheres every this many rebuilds (0: never). Reordering
         permutes all :class:`DEState` arrays; ``state.ids`` keeps the original index and
-        :attr:`last_perm` the permutation of the last reorder (``new[k] = old[perm[k]]``).
+        :attr:`last_perm` the permutation of the last reorder (``new[k] = old[perm[k]]``);
+        :attr:`n_sorts` counts reorders, so a holder of per-sphere data (the interface's
+        sphere–facet history) can tell when to remap.
 
     Attributes
     ----------
@@ -76,6 +78,7 @@ class NeighbourList:
         self.pos_ref = np.zeros((0, 3))
         self.wall_ref = np.zeros((0, 3))
         self.last_perm: np.ndarray | None = None
+        self.n_sorts = 0  # bumps whenever the spheres were reordered (remap external data)
         self._block = np.zeros(N_BLOCKS)
         self._dirty = True
 
@@ -141,6 +144,7 @@ class NeighbourList:
             perm = order.copy()
             state.permute(perm)
             self.last_perm = perm
+            self.n_sorts += 1
             K.bin_spheres(state.pos, state.active, lo, 1.0 / h, dims, axes, cell,
                           cell_start, order)
         count = np.empty(n, np.int64)
