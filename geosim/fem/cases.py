@@ -352,7 +352,7 @@ def run_footing(phi: float = 0.0, c: float = 10e3, n_fine: int = 8, B: float = 2
     top = np.flatnonzero(np.isclose(mesh.nodes[:, 2], 0.0))
     foot = top[mesh.nodes[top, 0] <= B / 2 + 1e-9]
     bc = (BoundaryConditions.empty(model).fix("ymin", "y").fix("ymax", "y").fix("xmin", "x")
-          .fix("xmax", "x").fix("zmax", "z"))
+          .fix("xmax", "x").fix("zmin", "z"))  # box zmin = the base z = -3B
     if surcharge > 0:
         from geosim.fem.model import set_initial_stress
 

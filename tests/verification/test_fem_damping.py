@@ -23,5 +23,6 @@ def test_beam_adaptive_needs_no_tuning():
 def test_footing_adaptive_against_fixed():
     ad = run_footing(0.0, n_fine=6, n_inc=12)
     fixed = [run_footing(0.0, n_fine=6, n_inc=12, damping=c) for c in (0.01, 0.05)]
+    assert ad["converged"] and all(r["converged"] for r in fixed)
     best = min(r["steps"] for r in fixed)
     assert ad["steps"] <= 1.2 * best

@@ -1,4 +1,8 @@
-"""Smooth rigid strip footing on weightless Mohr-Coulomb ground: Prandtl's collapse load."""
+"""Smooth rigid strip footing on weightless Mohr-Coulomb ground: Prandtl's collapse load.
+
+The 2x2x2 B-bar element is used: the one-point element's hourglass resistance keeps
+hardening in the yielded zone (docs/validation_fem.md, section 6).
+"""
 
 import math
 
@@ -16,11 +20,13 @@ def test_prandtl_factors():
 
 
 @pytest.mark.slow
-def test_undrained_collapse_load_within_5_percent():
-    r = run_footing(0.0, n_fine=6, n_inc=20, settle=0.1, ramp=1000, tol=1e-6)
+@pytest.mark.parametrize("phi, n_fine", [(0.0, 12), (20.0, 10)])
+def test_collapse_load_within_5_percent(phi, n_fine):
+    r = run_footing(phi, n_fine=n_fine, n_inc=10, settle=0.1, ramp=1000, tol=1e-6,
+                    integration="full")
     assert r["converged"]
     p = r["pressures"] / r["reference"]
     assert abs(p[-1] - 1.0) < 0.05
-    # a limit load, not an elastic response: the last 20 % of the settlement adds < 2 %
-    assert p[-1] - p[-5] < 0.02
+    # a limit load, not an elastic response: the last 20 % of the settlement adds < 1.5 %
+    assert p[-1] - p[-3] < 0.015
     assert np.all(np.diff(p) > -1e-3)
