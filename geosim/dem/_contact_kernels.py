@@ -9,87 +9,95 @@ from numba import njit, prange
 from geosim.dem.law import linear_contact, pair_parameters
 
 
-@njit(cache=True, inline="always")
-def _sphere_pair(p, i, j, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
-                 hist_s, hist_r, with_rolling, dt, out_force, out_torque):
-    """Geometry (eq. 5), law (eqs. 4–12) and scatter (eq. 13) of one sphere pair."""
-    dx = pos[j, 0] - pos[i, 0]
-    dy = pos[j, 1] - pos[i, 1]
-    dz = pos[j, 2] - pos[i, 2]
-    r_i = radius[i]
-    r_j = radius[j]
-    d2 = dx * dx + dy * dy + dz * dz
-    rs = r_i + r_j
-    if d2 >= rs * rs or d2 == 0.0:
-        hist_s[p, 0] = 0.0
-        hist_s[p, 1] = 0.0
-        hist_s[p, 2] = 0.0
-        if with_rolling:
-            hist_r[p, 0] = 0.0
-            hist_r[p, 1] = 0.0
-            hist_r[p, 2] = 0.0
-        return
-    d = math.sqrt(d2)
-    inv = 1.0 / d
-    nx = dx * inv
-    ny = dy * inv
-    nz = dz * inv
-    delta = rs - d
-    a_i = r_i - 0.5 * delta
-    a_j = r_j - 0.5 * delta
-    k_n, k_s, tan_phi, k_r, eta_r = pair_parameters(r_i, material[i], r_j, material[j], young,
-                                                    ratio, tanf, beta, eta)
-    fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact(
-        nx, ny, nz, delta, a_i, a_j,
-        vel[j, 0] - vel[i, 0], vel[j, 1] - vel[i, 1], vel[j, 2] - vel[i, 2],
-        angvel[i, 0], angvel[i, 1], angvel[i, 2], angvel[j, 0], angvel[j, 1], angvel[j, 2],
-        k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s, hist_r, p, with_rolling)
-    fx = fsx - fn * nx
-    fy = fsy - fn * ny
-    fz = fsz - fn * nz
-    out_force[i, 0] += fx
-    out_force[i, 1] += fy
-    out_force[i, 2] += fz
-    out_force[j, 0] -= fx
-    out_force[j, 1] -= fy
-    out_force[j, 2] -= fz
-    # n x fs, shared by both torques (eq. 13)
-    cx = ny * fsz - nz * fsy
-    cy = nz * fsx - nx * fsz
-    cz = nx * fsy - ny * fsx
-    out_torque[i, 0] += a_i * cx + mrx
-    out_torque[i, 1] += a_i * cy + mry
-    out_torque[i, 2] += a_i * cz + mrz
-    out_torque[j, 0] += a_j * cx - mrx
-    out_torque[j, 1] += a_j * cy - mry
-    out_torque[j, 2] += a_j * cz - mrz
+@njit(cache=True)
+def _pair_range(q0, q1, idx, use_idx, j_lo, j_hi, pos, vel, angvel, radius, material, young,
+                ratio, tanf, beta, eta, pair_i, pair_j, hist_s, hist_r, with_rolling, dt,
+                out_force, out_torque):
+    """Geometry (eq. 5), law (eqs. 4–12) and scatter (eq. 13) of pairs ``q0 ≤ q < q1``.
+
+    The pair is ``p = idx[q]`` when ``use_idx`` else ``q``; pairs whose partner lies
+    outside ``[j_lo, j_hi)`` are skipped (they belong to the serial leftover list). The
+    loop body is written out here, not called: Numba compiled the same body as an inlined
+    helper about four times slower.
+    """
+    for q in range(q0, q1):
+        p = idx[q] if use_idx else q
+        i = pair_i[p]
+        j = pair_j[p]
+        if j < j_lo or j >= j_hi:
+            continue
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dz = pos[j, 2] - pos[i, 2]
+        r_i = radius[i]
+        r_j = radius[j]
+        d2 = dx * dx + dy * dy + dz * dz
+        rs = r_i + r_j
+        if d2 >= rs * rs or d2 == 0.0:
+            hist_s[p, 0] = 0.0
+            hist_s[p, 1] = 0.0
+            hist_s[p, 2] = 0.0
+            if with_rolling:
+                hist_r[p, 0] = 0.0
+                hist_r[p, 1] = 0.0
+                hist_r[p, 2] = 0.0
+            continue
+        d = math.sqrt(d2)
+        inv = 1.0 / d
+        nx = dx * inv
+        ny = dy * inv
+        nz = dz * inv
+        delta = rs - d
+        a_i = r_i - 0.5 * delta
+        a_j = r_j - 0.5 * delta
+        k_n, k_s, tan_phi, k_r, eta_r = pair_parameters(r_i, material[i], r_j, material[j],
+                                                        young, ratio, tanf, beta, eta)
+        fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact(
+            nx, ny, nz, delta, a_i, a_j,
+            vel[j, 0] - vel[i, 0], vel[j, 1] - vel[i, 1], vel[j, 2] - vel[i, 2],
+            angvel[i, 0], angvel[i, 1], angvel[i, 2], angvel[j, 0], angvel[j, 1], angvel[j, 2],
+            k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s, hist_r, p, with_rolling)
+        fx = fsx - fn * nx
+        fy = fsy - fn * ny
+        fz = fsz - fn * nz
+        out_force[i, 0] += fx
+        out_force[i, 1] += fy
+        out_force[i, 2] += fz
+        out_force[j, 0] -= fx
+        out_force[j, 1] -= fy
+        out_force[j, 2] -= fz
+        # n x fs, shared by both torques (eq. 13)
+        cx = ny * fsz - nz * fsy
+        cy = nz * fsx - nx * fsz
+        cz = nx * fsy - ny * fsx
+        out_torque[i, 0] += a_i * cx + mrx
+        out_torque[i, 1] += a_i * cy + mry
+        out_torque[i, 2] += a_i * cz + mrz
+        out_torque[j, 0] += a_j * cx - mrx
+        out_torque[j, 1] += a_j * cy - mry
+        out_torque[j, 2] += a_j * cz - mrz
 
 
 @njit(cache=True, inline="always")
 def _chunk(c, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-           pair_j, chunk_pair_start, n_chunks, hist_s, hist_r, with_rolling, dt, out_force,
-           out_torque):
+           pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, dt,
+           out_force, out_torque):
     """Pairs of chunk c whose partner lies in chunk c-1, c or c+1."""
     n = pos.shape[0]
     # partners must lie in chunks c-1 .. c+1: sphere range [start(c-1), start(c+2))
     j_lo = max(c - 1, 0) * n // n_chunks
     j_hi = min(c + 2, n_chunks) * n // n_chunks
-    for p in range(chunk_pair_start[c], chunk_pair_start[c + 1]):
-        j = pair_j[p]
-        if j < j_lo or j >= j_hi:
-            continue
-        _sphere_pair(p, pair_i[p], j, pos, vel, angvel, radius, material, young, ratio, tanf,
-                     beta, eta, hist_s, hist_r, with_rolling, dt, out_force, out_torque)
+    _pair_range(chunk_pair_start[c], chunk_pair_start[c + 1], leftover, False, j_lo, j_hi,
+                pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
+                pair_j, hist_s, hist_r, with_rolling, dt, out_force, out_torque)
 
 
 @njit(cache=True, inline="always")
 def _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
               pair_j, leftover, hist_s, hist_r, with_rolling, dt, out_force, out_torque):
-    for q in range(leftover.shape[0]):
-        p = leftover[q]
-        _sphere_pair(p, pair_i[p], pair_j[p], pos, vel, angvel, radius, material, young,
-                     ratio, tanf, beta, eta, hist_s, hist_r, with_rolling, dt, out_force,
-                     out_torque)
+    _pair_range(0, leftover.shape[0], leftover, True, 0, pos.shape[0], pos, vel, angvel,
+                radius, material, young, ratio, tanf, beta, eta, pair_i, pair_j, hist_s,
+                hist_r, with_rolling, dt, out_force, out_torque)
 
 
 @njit(cache=True, parallel=True)
@@ -126,8 +134,8 @@ def sphere_forces_parallel(pos, vel, angvel, radius, material, young, ratio, tan
         n_here = (n_chunks - colour + 2) // 3
         for t in prange(n_here):
             _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
-                   beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, hist_s, hist_r,
-                   with_rolling, dt, out_force, out_torque)
+                   beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s,
+                   hist_r, with_rolling, dt, out_force, out_torque)
     _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
               pair_j, leftover, hist_s, hist_r, with_rolling, dt, out_force, out_torque)
 
@@ -141,8 +149,8 @@ def sphere_forces_serial(pos, vel, angvel, radius, material, young, ratio, tanf,
         n_here = (n_chunks - colour + 2) // 3
         for t in range(n_here):
             _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
-                   beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, hist_s, hist_r,
-                   with_rolling, dt, out_force, out_torque)
+                   beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s,
+                   hist_r, with_rolling, dt, out_force, out_torque)
     _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
               pair_j, leftover, hist_s, hist_r, with_rolling, dt, out_force, out_torque)
 
