@@ -142,10 +142,11 @@ def _loop(tm: TunnelModel) -> CoupledLoop:
                        fe_mass="scaled")
 
 
-def _run(tm: TunnelModel, loop: CoupledLoop, stage, progress, stop=None) -> StageResult:
+def _run(tm: TunnelModel, loop: CoupledLoop, stage, progress, stop=None,
+         check_every: int = 50) -> StageResult:
     s = tm.scene.solver
     return loop.run(s.force_tolerance, s.energy_tolerance, stage.max_steps or s.max_steps,
-                    progress=progress, stop=stop,
+                    check_every=check_every, progress=progress, stop=stop,
                     de_force_tol=s.de_force_tolerance if tm.de is not None else None)
 
 
@@ -237,7 +238,8 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
             follow(bc, state, *followers)
         return target and volume_loss(tm) >= stage.volume_loss
     t0 = time.perf_counter()
-    res = _run(tm, loop, stage, progress, stop)
+    # Check the volume loss often: with the FE's scaled masses the wall moves quickly.
+    res = _run(tm, loop, stage, progress, stop, check_every=10 if target else 50)
     held = False
     if target and volume_loss(tm) >= stage.volume_loss:
         # Target reached: hold the wall where it is and let the ground settle round it.
