@@ -105,6 +105,7 @@ def main(argv=None):
                     help="no YADE deposition (physics comparison) this run")
     ap.add_argument("--reuse-deposition", action="store_true",
                     help="load geosim's settled packing from the last run with the same n0")
+    ap.add_argument("--no-yade", action="store_true", help="time geosim only (scaling runs)")
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
     report = dict(command=" ".join(sys.argv), deposition=None, dense=[])
@@ -153,12 +154,13 @@ def main(argv=None):
                   side_y=float(size[1]))
         for th in a.threads:
             g = geosim_time(sc, a.steps, a.warm, th)
-            y = run_yade(sc, "dense", a.steps, a.warm, th)
             row = dict(n=len(r), threads=th, rolling=a.rolling,
-                       geosim_psps=len(r) * a.steps / g["wall"],
-                       yade_psps=len(r) * a.steps / float(y["wall"]),
-                       geosim=g, yade_interactions_per_sphere=float(y["n_interactions"]) / len(r))
-            row["ratio"] = row["geosim_psps"] / row["yade_psps"]
+                       geosim_psps=len(r) * a.steps / g["wall"], geosim=g)
+            if not a.no_yade:
+                y = run_yade(sc, "dense", a.steps, a.warm, th)
+                row["yade_psps"] = len(r) * a.steps / float(y["wall"])
+                row["yade_interactions_per_sphere"] = float(y["n_interactions"]) / len(r)
+                row["ratio"] = row["geosim_psps"] / row["yade_psps"]
             print("dense", row, flush=True)
             report["dense"].append(row)
             if a.json:
