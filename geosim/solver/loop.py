@@ -160,7 +160,7 @@ class CoupledLoop:
             self._f_add = np.zeros((fe.model.n_nodes, 3))
         if de is not None:
             de.dt = float(self.dt)
-        self._perm_seen = None
+        self._sorts_seen = de.nl.n_sorts if de is not None else 0
         self.steps = 0
         self.sphere_fixed = None
         if sphere_fixed is not None:
@@ -300,14 +300,17 @@ class CoupledLoop:
         """Steps 1-3: all forces at step n, and the FE update; the spheres are not moved."""
         de, fe, itf = self.de, self.fe, self.interface
         if de is not None:
-            if de.update_neighbours() and itf is not None:
-                perm = getattr(de.nl, "last_perm", None)
-                if perm is not None and perm is not self._perm_seen:
+            if de.update_neighbours() and de.nl.n_sorts != self._sorts_seen:
+                # The spheres were reordered in memory: remap what this loop and the
+                # interface hold per sphere (once per reorder; a stale permutation applied
+                # again would scramble the facet contacts' history).
+                perm = de.nl.last_perm
+                self._sorts_seen = de.nl.n_sorts
+                if itf is not None:
                     itf.permute_spheres(perm)
-                    self._perm_seen = perm
-                    if self.sphere_fixed is not None:
-                        self.sphere_fixed = self.sphere_fixed[perm]
-                        self._fix_pos = self._fix_pos[perm]
+                if self.sphere_fixed is not None:
+                    self.sphere_fixed = self.sphere_fixed[perm]
+                    self._fix_pos = self._fix_pos[perm]
             de.compute_forces()
         if fe is None:
             return 0.0, 0.0
