@@ -175,7 +175,11 @@ class CoupledLoop:
 
     # ------------------------------------------------------------------ time step
     def _contact_node_stiffness(self) -> np.ndarray:
-        """Upper bound of the candidate sphere-facet springs on each FE node, (n_nodes,) N/m."""
+        """Upper bound of the candidate sphere-facet springs on each FE node, (n_nodes,) N/m.
+
+        ``2 K_s`` per candidate sphere whose candidate facets hold the node (a centre node's
+        share goes to its quad's four nodes), the bound of :meth:`_contact_bounds`.
+        """
         from geosim.interface import interface_stiffness
 
         de, itf, fe = self.de, self.interface, self.fe
@@ -228,32 +232,15 @@ class CoupledLoop:
         from geosim.dem.integrate import critical_time_step
         from geosim.interface import interface_stiffness
 
-        de, itf, fe = self.de, self.interface, self.fe
-        s, fac = de.state, itf.facets
+        de, itf = self.de, self.interface
+        s = de.state
         n_s = itf.seg_start.shape[0] - 1
         out = {}
         if itf.cand_facet.shape[0] == 0 or n_s != s.n:
             return out
-        sph = np.repeat(np.arange(n_s), np.diff(itf.seg_start))
         k = interface_stiffness(s.radius, s.material, de.materials,
                                 self.facet_material).max(axis=1)
-        # FE nodes of each candidate facet (centre node -> its quad's four nodes)
-        tri = fac.tri[itf.cand_facet]
-        nodes = []
-        for j in range(3):
-            loc = tri[:, j]
-            is_c = loc >= fac.n_loc
-            direct = np.where(is_c, 0, loc)
-            nodes.append(np.where(is_c, -1, fac.node_ids[direct]))
-            q = np.where(is_c, loc - fac.n_loc, 0)
-            for a in range(4):
-                nodes.append(np.where(is_c, fac.node_ids[fac.quads[q, a]], -1))
-        pair_s = np.concatenate([sph] * len(nodes))
-        pair_n = np.concatenate(nodes)
-        keep = pair_n >= 0
-        key = np.unique(pair_s[keep] * fe.model.n_nodes + pair_n[keep])
-        ps, pn = key // fe.model.n_nodes, key % fe.model.n_nodes
-        k_node = np.bincount(pn, 2.0 * k[ps], minlength=fe.model.n_nodes)
+        k_node = self._contact_node_stiffness()
         rows, mass = relax.rows_t, relax.m_t
         with np.errstate(divide="ignore", invalid="ignore"):
             lam = np.where(mass > 0, (rows + k_node[:, None]) / np.where(mass > 0, mass, 1), 0)
