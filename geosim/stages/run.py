@@ -107,9 +107,10 @@ def run_scene(scene: AnyScene, output: str | Path | None = None,
             files.append("results.nc")
         else:
             not_run = [st.kind for st in scene.stages]
-            say("  this scene has a DE zone: its coupled FE-DE stages take many minutes "
-                "(tunnel_quick: about 2 min per stage on 2 cores), so they run only with "
-                "--coupled; stages not run: " + ", ".join(not_run))
+            say("  this scene has a DE zone: its coupled FE-DE stages are slow (tunnel_quick: "
+                "1 to 5 minutes per stage on 2 cores) and the lining and void stages do not "
+                "yet reach equilibrium, so they run only with --coupled; stages not run: "
+                + ", ".join(not_run))
     summary = {
         "geosim_version": __version__,
         "scene": describe(scene, count_elements=False),
