@@ -35,6 +35,9 @@ def test_three_meshes_rate_and_extrapolated_limit():
     errs = [run_beam(n, tol=1e-6)["error"] for n in ((10, 2, 2), (20, 4, 4), (40, 8, 8))]
     d1, d2 = errs[0] - errs[1], errs[1] - errs[2]
     p = math.log2(d1 / d2)
+    # Observed order of the one-point element in bending (measured 1.49): below 1.2 the
+    # element would not be converging as it should, above 2.5 (beyond second order) the
+    # three errors would not be in the asymptotic range and the extrapolation below is moot.
     assert 1.2 < p < 2.5
     limit = errs[2] + (errs[2] - errs[1]) / (2**p - 1)
     # the extrapolated 3-D limit is within 1 % of Timoshenko, on the stiff side
