@@ -15,7 +15,7 @@ measure    : :func:`kinetic_energy`, :func:`elastic_energy`, :func:`unbalanced_f
 solver     : :class:`DESolver`, :class:`RunReport`
 """
 
-from geosim.dem import _cache  # noqa: F401  (first: stamps the kernels' cache entries)
+from geosim import _numba_cache  # noqa: F401  (first: stamps the kernels' cache entries)
 from geosim.dem.contact import add_sphere_forces, add_wall_forces
 from geosim.dem.integrate import check_time_step, critical_time_step, integrate
 from geosim.dem.law import linear_contact, pair_parameters, series

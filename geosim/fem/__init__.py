@@ -12,6 +12,7 @@ Typical use::
 The coupled FE-DE loop calls :func:`internal_forces` / :meth:`Relaxation.step` itself.
 """
 
+from geosim import _numba_cache  # noqa: F401  (first: stamps the kernels' cache entries)
 from geosim.fem.bc import BoundaryConditions
 from geosim.fem.materials import ELASTIC, MOHR_COULOMB, Material, MaterialTable
 from geosim.fem.model import (

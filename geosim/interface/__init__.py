@@ -13,6 +13,7 @@ Public API
 Method and conventions: ``docs/interface.md``.
 """
 
+from geosim import _numba_cache  # noqa: F401  (first: stamps the kernels' cache entries)
 from geosim.interface.contact import (
     Interface,
     contact_rates,
