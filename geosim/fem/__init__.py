@@ -27,6 +27,7 @@ from geosim.fem.model import (
     reset_displacements,
     set_active,
     set_initial_stress,
+    set_shell_reference,
     shell_resultants,
     stiffness_bounds,
 )
@@ -36,6 +37,7 @@ __all__ = [
     "BoundaryConditions", "ELASTIC", "MOHR_COULOMB", "Material", "MaterialTable", "FEModel",
     "FEState", "build_model", "geostatic_stress", "hex_stress", "internal_forces", "new_state",
     "physical_mass", "reset_displacements", "set_active", "set_initial_stress",
+    "set_shell_reference",
     "shell_resultants", "stiffness_bounds",
     "Relaxation", "RelaxationResult", "StepInfo", "solve", "solve_path",
 ]

@@ -273,10 +273,14 @@ def _shell_element(ul, E, nu, t, xl, b, area, gam, half, zg, wg, hg_scale, drill
 
 @njit(parallel=True, cache=True)
 def shell_forces(u, rot, conn, rconn, active, mat, Em, num, thick, frame, xl, b, area, gam,
-                 half, zg, wg, hg_scale, drill, stress, strain, res, work_u, work_f, out_f, out_m):
+                 half, zg, wg, hg_scale, drill, ref, stress, strain, res, work_u, work_f, out_f,
+                 out_m):
     """Global nodal forces out_f (s, 4, 3) and moments out_m (s, 4, 3) of every shell.
 
-    u : (n_nodes, 3) m; rot : (n_rot, 3) rad, indexed by rconn (s, 4); stress, strain :
+    u : (n_nodes, 3) m; rot : (n_rot, 3) rad, indexed by rconn (s, 4); ref : (s, 4, 6) the
+    displacements and rotations (global) of each shell's nodes when it was switched on: the
+    element deforms by u - ref, so every part of its response (membrane, bending, shear,
+    hourglass, drilling) starts from zero at activation; stress, strain :
     (s, n_ip, 5); res : (s, 8) stress resultants per unit length in the local frame
     (N in N/m, M in N m/m, Q in N/m); work_u, work_f : (s, 4, 6) scratch.
     """
@@ -294,9 +298,15 @@ def shell_forces(u, rot, conn, rconn, active, mat, Em, num, thick, frame, xl, b,
         for a in range(4):
             n = conn[s, a]
             r = rconn[s, a]
+            d0 = u[n, 0] - ref[s, a, 0]
+            d1 = u[n, 1] - ref[s, a, 1]
+            d2 = u[n, 2] - ref[s, a, 2]
+            r0 = rot[r, 0] - ref[s, a, 3]
+            r1 = rot[r, 1] - ref[s, a, 4]
+            r2 = rot[r, 2] - ref[s, a, 5]
             for k in range(3):
-                ul[a, k] = R[k, 0] * u[n, 0] + R[k, 1] * u[n, 1] + R[k, 2] * u[n, 2]
-                ul[a, 3 + k] = R[k, 0] * rot[r, 0] + R[k, 1] * rot[r, 1] + R[k, 2] * rot[r, 2]
+                ul[a, k] = R[k, 0] * d0 + R[k, 1] * d1 + R[k, 2] * d2
+                ul[a, 3 + k] = R[k, 0] * r0 + R[k, 1] * r1 + R[k, 2] * r2
         m = mat[s]
         _shell_element(ul, Em[m], num[m], thick[s], xl[s], b[s], area[s], gam[s], half[s],
                        zg, wg, hg_scale, drill, stress[s], strain[s], res[s], fl, True)

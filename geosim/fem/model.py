@@ -143,6 +143,8 @@ class FEState:
     hex_hq, hex_hg : (n_hex, 12) hourglass generalised displacements and forces (one-point)
     shell_stress, shell_strain : (n_shell, n_ip, 5) (xx, yy, xy, xz, yz) local frame
     shell_res : (n_shell, 8) N_xx, N_yy, N_xy [N/m], M_xx, M_yy, M_xy [N m/m], Q_x, Q_y [N/m]
+    shell_ref : (n_shell, 4, 6) m, rad: the global displacements and rotations of each
+        shell's nodes when it was switched on (:func:`set_shell_reference`); zero by default
     """
 
     u: np.ndarray
@@ -157,6 +159,7 @@ class FEState:
     shell_stress: np.ndarray
     shell_strain: np.ndarray
     shell_res: np.ndarray
+    shell_ref: np.ndarray
     scratch: dict = field(default_factory=dict, repr=False)
 
 
@@ -329,6 +332,7 @@ def new_state(model: FEModel) -> FEState:
         hex_stress=z((ne, nq, 6)), hex_strain=z((ne, nq, 6)), hex_epv=z((ne, nq)),
         hex_hq=z((ne, 12)), hex_hg=z((ne, 12)),
         shell_stress=z((ns, nip, 5)), shell_strain=z((ns, nip, 5)), shell_res=z((ns, 8)),
+        shell_ref=z((ns, 4, 6)),
     )
     st.scratch = {
         "fe": z((ne, 8, 3)), "work": z((ne, hk.WORK)),
@@ -365,8 +369,30 @@ def reset_displacements(model: FEModel, state: FEState) -> None:
     zeroed with them so the next increment is measured from the new origin.
     """
     for a in (state.u, state.v, state.rot, state.omega, state.hex_strain, state.hex_hq,
-              state.shell_strain):
+              state.shell_strain, state.shell_ref):
         a[:] = 0.0
+
+
+def set_shell_reference(model: FEModel, state: FEState, mask: np.ndarray) -> None:
+    """Make the shells in ``mask`` stress-free at the current displacements and rotations.
+
+    Their nodes' present displacements and rotations become the shells' reference
+    (``state.shell_ref``), and their stresses and stored strains are zeroed: from here on
+    they deform by the motion since this call, in every part of their response. Storing only
+    the present strain as a reference would leave the hourglass and drilling resistances,
+    which act on the total nodal motion, loaded at activation: on a wall that has already
+    deformed unevenly (the DE section's, which followed its neighbours during excavation)
+    they then push the new lining into large self-equilibrated membrane forces.
+    """
+    s = model.shell
+    idx = np.flatnonzero(np.asarray(mask, bool))
+    if len(idx) == 0:
+        return
+    state.shell_ref[idx, :, :3] = state.u[s.conn[idx]]
+    state.shell_ref[idx, :, 3:] = state.rot[s.rconn[idx]]
+    state.shell_stress[idx] = 0.0
+    state.shell_strain[idx] = 0.0
+    state.shell_res[idx] = 0.0
 
 
 def geostatic_stress(model: FEModel, K0: float, g: float = 9.81, z_top: float = 0.0) -> np.ndarray:
@@ -429,7 +455,8 @@ def _internal_forces(model: FEModel, state: FEState, out_f: np.ndarray,
     if s.n:
         sk.shell_forces(state.u, state.rot, s.conn, s.rconn, model.shell_active, s.mat, mats.E,
                         mats.nu, s.thick, s.frame, s.xl, s.b, s.area, s.gam, s.half, s.zg, s.wg,
-                        model.hourglass, model.drilling, state.shell_stress, state.shell_strain,
+                        model.hourglass, model.drilling, state.shell_ref, state.shell_stress,
+                        state.shell_strain,
                         state.shell_res, sc["su"], sc["sw"], sc["sf"], sc["sm"])
         gather(sc["sf"], s.ptr, s.slots, out_f, True)
         gather(sc["sm"], s.rptr, s.rslots, out_m, False)

@@ -7,7 +7,7 @@ moment the file holds the state from which the next stage starts. It holds:
 - the :class:`~geosim.stages.tunnel.TunnelModel` as one pickle: the FE model and its
   activation masks (``hex_active``, ``shell_active``), every array of the FE state
   (displacements, velocities, rotations, element stresses and strains, the shells'
-  reference strain stored by ``activate_lining``, the kernels' scratch buffers), the
+  reference displacements stored by ``activate_lining``, the kernels' scratch buffers), the
   boundary conditions of the last stage, and the DE part when there is one (spheres with
   their activation and ids, the neighbour list with its shear and rolling history, the
   interface's candidate list and contact history, the facets);
@@ -35,7 +35,7 @@ from geosim.errors import CheckpointError
 #: File name of the checkpoint inside a run's folder.
 CHECKPOINT_NAME = "checkpoint.pkl"
 #: Bumped when the layout of :class:`Checkpoint` changes incompatibly.
-FORMAT = 1
+FORMAT = 2  # 2: FEState.shell_ref (the lining's reference at activation)
 
 
 def scene_hash(scene_toml: str) -> str:

@@ -273,22 +273,15 @@ def de_stress_report(tm: TunnelModel, k0: float) -> dict:
 
 
 def activate_lining(tm: TunnelModel, mask=None) -> None:
-    """Switch the lining on, stress-free at the wall's current displacement.
-
-    The shells measure strain from the total displacement; evaluating their forces once and
-    then restoring their (zero) stresses stores the current strain as the reference, so the
-    lining carries only what the ground does after it is installed.
-    """
-    from geosim.fem.model import internal_forces, set_active
+    """Switch the lining on, stress-free at the wall's current displacements and rotations,
+    so that it carries only what the ground does after it is installed
+    (:func:`geosim.fem.model.set_shell_reference`)."""
+    from geosim.fem.model import set_active, set_shell_reference
 
     model, state = tm.fe.model, tm.fe.state
     mask = np.ones(len(tm.mesh.quad4), bool) if mask is None else mask
     set_active(model, shell_active=mask)
-    keep = state.shell_stress.copy()
-    f = np.zeros((model.n_nodes, 3))
-    m = np.zeros((model.n_rot, 3))
-    internal_forces(model, state, f, m)
-    state.shell_stress[:] = keep
+    set_shell_reference(model, state, mask)
 
 
 #: Support fractions released one after the other by ``relax`` (each to equilibrium)

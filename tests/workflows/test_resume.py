@@ -52,7 +52,8 @@ def test_the_last_checkpoint_holds_the_final_model_and_every_stage(reference):
     assert model.shell_active.all() and not model.hex_active[ck.tm.core].any()
     res = same.load(out / "results.nc")
     np.testing.assert_array_equal(state.u, res.node_displacement.values[-1])
-    assert np.abs(state.shell_strain).max() > 0  # the lining's reference strain is kept
+    assert np.abs(state.shell_ref).max() > 0  # the wall's motion before the lining is kept
+    assert np.abs(state.shell_strain).max() > 0
     assert "checkpoint.pkl" in summary["files"] and summary["stopped"] == ""
 
 
