@@ -113,8 +113,7 @@ def tile(position: np.ndarray, radius: np.ndarray, edge: float, lo, hi, origin=N
     origin = lo.copy() if origin is None else np.asarray(origin, float)
     period = 2.0 * edge
     bp, br, _ = mirror_block(position, radius, edge)
-    k0 = np.floor((lo - origin) / period).astype(int)
-    k1 = np.ceil((hi - origin) / period).astype(int)
+    k0, k1 = _block_range(lo, hi, origin, period)
     rmax = float(br.max())
     parts_p, parts_r = [], []
     for i in range(k0[0], k1[0]):
@@ -148,9 +147,21 @@ def block_box(edge: float, lo, hi, origin=None):
     hi = np.asarray(hi, float)
     origin = lo.copy() if origin is None else np.asarray(origin, float)
     period = 2.0 * edge
-    k0 = np.floor((lo - origin) / period + 1e-12)
-    k1 = np.ceil((hi - origin) / period - 1e-12)
+    k0, k1 = _block_range(lo, hi, origin, period)
     return origin + period * k0, origin + period * k1
+
+
+def _block_range(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, period: float):
+    """Indices ``k0 <= k < k1`` (int (3,) each) of the blocks that cover ``[lo, hi]``.
+
+    A face within ``1e-9`` of a period of a block face counts as on it, so the box of
+    whole blocks that :func:`block_box` returns is covered by its own blocks only, not
+    also by the next ones through a rounding error (their spheres would lie outside the
+    box, and the relaxation's walls on its faces would push them in).
+    """
+    k0 = np.floor((lo - origin) / period + 1e-9).astype(int)
+    k1 = np.ceil((hi - origin) / period - 1e-9).astype(int)
+    return k0, k1
 
 
 def flip_box(sample, lo, hi, origin=None, whole: bool = True) -> Packing:

@@ -102,6 +102,21 @@ def test_seam_profile_within_issue_target(sample, tiled):
     assert np.all(np.abs(seams - bulk) <= 0.02), seams
 
 
+def test_tiling_of_whole_blocks_keeps_every_centre_in_its_box(sample):
+    # tunnel_quick's coarse class: one block per axis, whose hi face y = 9 + 2L rounds to
+    # a hair past the block (found as 1058 extra spheres, pushed in by the relaxation's
+    # walls to 19 % overlap)
+    edge = 3.00533989178054
+    position = sample.position * (edge / sample.edge)
+    radius = sample.radius * (edge / sample.edge)
+    origin = np.array([-3.0, 9.0, -4.0])
+    lo, hi = block_box(edge, origin, origin + np.array([6.0, 2.0, 4.0]), origin)
+    np.testing.assert_allclose(hi - lo, np.full(3, 2 * edge))
+    p, r = tile(position, radius, edge, lo, hi, origin)
+    assert p.shape[0] == 8 * sample.n
+    assert np.all((p >= lo) & (p <= hi))
+
+
 def test_trim_keeps_no_sphere_outside_the_zone(sample):
     L = sample.edge
     lo = np.array([0.3 * L, -0.7 * L, 0.1 * L])
