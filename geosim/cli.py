@@ -294,13 +294,18 @@ def plot(results: str, output: str | None) -> None:
 @main.command(name="export")
 @click.argument("results", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "output", type=click.Path(file_okay=False), default="vtk",
-              show_default=True, help="Folder for the .vtu files and the .pvd collection.")
+              show_default=True, help="Folder for the .vtu/.vtp files and the .pvd collection.")
 def export_cmd(results: str, output: str) -> None:
-    """Export a RESULTS.nc file to VTK for ParaView: one .vtu per stage and results.pvd.
+    """Export a RESULTS.nc file to VTK for ParaView: one .vtu per stage, one .vtp of the
+    spheres per stage (coupled runs), and results.pvd.
 
-    Point data: displacement (m). Cell data: stress (Pa, xx yy zz xy yz zx, tension
-    positive) and active (0 for excavated elements). Open results.pvd in ParaView to step
-    through the stages.
+    Mesh (mesh_<k>_<stage>.vtu) point data: displacement (m); cell data: stress (Pa, xx yy
+    zz xy yz zx, tension positive) and active (0 for excavated elements). Spheres
+    (particles_<k>_<stage>.vtp, the spheres present in the stage as points): radius (m),
+    displacement since the first stage (m), contact_force (N, the sum of the magnitudes of
+    the sphere-sphere contact forces on the sphere) and id (the packing's order); show them
+    with a Glyph filter scaled by radius. Open results.pvd in ParaView to step through the
+    stages: part 0 the mesh, part 1 the spheres.
     """
     from geosim.results.export import export_vtk
 

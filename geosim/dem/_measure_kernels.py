@@ -69,6 +69,28 @@ def contact_force_sum(pos, radius, material, young, ratio, tanf, beta, eta, pair
 
 
 @njit(cache=True)
+def sphere_contact_force(pos, radius, material, active, young, ratio, tanf, beta, eta, pair_i,
+                         pair_j, hist_s, out):
+    """``out[i] = Σ_c |f_c|`` over the sphere–sphere contacts in overlap of each sphere (N),
+    ``|f_c| = √(F_n² + |f_s|²)``; both spheres of a contact count it; inactive spheres 0."""
+    for i in range(out.shape[0]):
+        out[i] = 0.0
+    for p in range(pair_i.shape[0]):
+        i = pair_i[p]
+        j = pair_j[p]
+        if not (active[i] and active[j]):
+            continue
+        delta = _pair_overlap(pos, radius, i, j)
+        if delta > 0.0:
+            k_n = pair_parameters(radius[i], material[i], radius[j], material[j], young, ratio,
+                                  tanf, beta, eta)[0]
+            fn = k_n * delta
+            f = math.sqrt(fn * fn + hist_s[p, 0] ** 2 + hist_s[p, 1] ** 2 + hist_s[p, 2] ** 2)
+            out[i] += f
+            out[j] += f
+
+
+@njit(cache=True)
 def resultant_force_sum(force, mass, active, gx, gy, gz):
     """``(Σ_i |f_i + m_i g|, max_i |.|, n_active)`` from the force buffer before integration."""
     s = 0.0

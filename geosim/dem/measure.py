@@ -61,6 +61,20 @@ def unbalanced_force(state: DEState, materials: Materials, nl: NeighbourList,
     return float(num / (s_c / n_c))
 
 
+def sphere_contact_force(state: DEState, materials: Materials, nl: NeighbourList) -> np.ndarray:
+    """Sum of the magnitudes of the sphere–sphere contact forces on each sphere, (n,) N.
+
+    What force-chain pictures colour the spheres by; facet and wall contacts are not
+    included. Inactive spheres get 0.
+    """
+    m = materials
+    out = np.zeros(state.n)
+    K.sphere_contact_force(state.pos, state.radius, state.material, state.active, m.young,
+                           m.stiffness_ratio, m.tan_friction, m.rolling_stiffness,
+                           m.rolling_plastic, nl.pair_i, nl.pair_j, nl.hist_s, out)
+    return out
+
+
 def contact_counts(state: DEState, nl: NeighbourList, walls: Walls | None = None,
                    with_walls: bool = True) -> np.ndarray:
     """Contacts in overlap per sphere, int64 (n,)."""

@@ -48,6 +48,7 @@ class StageSnapshot:
     message: str = ""
     particle_position: np.ndarray | None = None  # (n_particle, 3) m, in packing order
     particle_active: np.ndarray | None = None  # (n_particle,) bool
+    particle_contact_force: np.ndarray | None = None  # (n_particle,) N, sum of |f_c|
 
 
 @dataclass
@@ -145,6 +146,11 @@ def build_dataset(layout: ResultsLayout, snaps: list[StageSnapshot], scene_toml:
                                     np.stack([s.particle_active for s in snaps]), "1",
                                     "sphere present in the stage (removed by a void: 0)"),
         })
+        if all(s.particle_contact_force is not None for s in snaps):
+            data_vars["particle_contact_force"] = _var(
+                ("stage", "particle"), np.stack([s.particle_contact_force for s in snaps]), "N",
+                "sum of the magnitudes of the sphere-sphere contact forces on the sphere "
+                "at the end of each stage")
     coords = {
         "stage": ("stage", np.array([s.name for s in snaps], dtype=object)),
         "section": ("section", layout.sections, {"units": "m", "long_name": "axial position y"}),

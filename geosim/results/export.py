@@ -21,6 +21,7 @@ DIMENSIONS = {
     "node_displacement": ("stage", "node", "component"),
     "element_stress": ("stage", "element", "tensor"),
     "element_nodes": ("element", "corner"),
+    "shell_nodes": ("shell", "shell_corner"),
     "stage_converged": ("stage",),
     "stage_kind": ("stage",),
     "lining_thrust": ("stage", "section", "angle"),
@@ -29,6 +30,10 @@ DIMENSIONS = {
     "surface_settlement": ("stage", "surface_x"),
     "history_step": ("stage", "check"),
     "history_unbalanced_force": ("stage", "check"),
+    "particle_radius": ("particle",),
+    "particle_position": ("stage", "particle", "component"),
+    "particle_active": ("stage", "particle"),
+    "particle_contact_force": ("stage", "particle"),
 }
 SIZES = {"component": 3, "tensor": 6, "corner": 8}
 #: What every results file has, what `geosim plot` and `geosim export` need besides.
@@ -92,7 +97,10 @@ def require_variables(ds, names: tuple[str, ...]) -> None:
 
 
 def export_vtk(results: str | Path, out_dir: str | Path) -> list[Path]:
-    """Write ``mesh_<k>_<stage>.vtu`` per stage and ``results.pvd``; return the paths."""
+    """Write ``mesh_<k>_<stage>.vtu`` per stage, with spheres ``particles_<k>_<stage>.vtp``
+    (the active spheres as points with ``radius``, ``displacement`` and, when the results
+    hold it, ``contact_force``: glyph them by radius in ParaView), and ``results.pvd``, a
+    collection with the mesh as part 0 and the spheres as part 1; return the paths."""
     import meshio
 
     from geosim.mesh.io import atomic_path
@@ -116,14 +124,38 @@ def export_vtk(results: str | Path, out_dir: str | Path) -> list[Path]:
         with atomic_path(out / name) as tmp:
             meshio.write(tmp, m, file_format="vtu")
         written.append(out / name)
-        entries.append((k, name))
+        entries.append((k, 0, name))
+        if "particle_position" in ds:
+            name = f"particles_{k:02d}_{stage}.vtp"
+            _write_particles(ds, k, out / name)
+            written.append(out / name)
+            entries.append((k, 1, name))
     pvd = out / "results.pvd"
     lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1">',
              "  <Collection>"]
-    for k, name in entries:
-        lines.append(f'    <DataSet timestep="{k}" part="0" file={quoteattr(name)}/>')
+    for k, part, name in entries:
+        lines.append(f'    <DataSet timestep="{k}" part="{part}" file={quoteattr(name)}/>')
     lines += ["  </Collection>", "</VTKFile>"]
     with atomic_path(pvd) as tmp:
         tmp.write_text("\n".join(lines) + "\n")
     written.append(pvd)
     return written
+
+
+def _write_particles(ds, k: int, path: Path) -> None:
+    """The active spheres of stage ``k`` as a VTK PolyData of points (``.vtp``)."""
+    import pyvista as pv
+
+    from geosim.mesh.io import atomic_path
+
+    pos = ds["particle_position"].values
+    active = (ds["particle_active"].isel(stage=k).values.astype(bool)
+              if "particle_active" in ds else np.ones(pos.shape[1], bool))
+    cloud = pv.PolyData(np.ascontiguousarray(pos[k, active], dtype=float))
+    cloud.point_data["radius"] = ds["particle_radius"].values[active]
+    cloud.point_data["displacement"] = pos[k, active] - pos[0, active]
+    if "particle_contact_force" in ds:
+        cloud.point_data["contact_force"] = ds["particle_contact_force"].isel(stage=k).values[active]
+    cloud.point_data["id"] = np.flatnonzero(active).astype(np.int64)
+    with atomic_path(path) as tmp:
+        cloud.save(tmp, binary=True)

@@ -23,7 +23,8 @@ def tunnel_layout(scene: TunnelScene, mesh) -> tuple[ResultsLayout, np.ndarray]:
     line = surface[np.abs(ys - y_line) < 1e-9]
     line = line[np.argsort(mesh.nodes[line, 0])]
     return ResultsLayout(sections, angles, list(scene.probes), mesh.nodes.copy(),
-                         mesh.nodes[line, 0].copy(), mesh.hex8.copy(), mesh.quad4.copy()), line
+                         mesh.nodes[line, 0].copy(), mesh.hex8.copy(),
+                         shell_nodes=mesh.quad4.copy()), line
 
 
 def _middle_y(scene: TunnelScene) -> float:
@@ -62,10 +63,15 @@ def fe_snapshot(tm, record, layout: ResultsLayout, surface_line, probes) -> Stag
 
     particles = {}
     if getattr(tm, "de", None) is not None:
-        st = tm.de.solver.state
+        from geosim.dem.measure import sphere_contact_force
+
+        de = tm.de.solver
+        st = de.state
         order = np.argsort(st.ids)  # back to the packing's order
+        force = sphere_contact_force(st, de.materials, de.nl)
         particles = {"particle_position": st.pos[order].copy(),
-                     "particle_active": st.active[order].copy()}
+                     "particle_active": st.active[order].copy(),
+                     "particle_contact_force": force[order]}
     return StageSnapshot(
         name=record.name, kind=record.kind, converged=r.converged, steps=r.steps,
         wall_time=r.wall_time, unbalanced_force=r.force_ratio,

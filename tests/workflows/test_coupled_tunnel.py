@@ -58,3 +58,33 @@ def test_void_removes_the_spheres_and_keeps_the_lining_loaded(coupled):
         v = ds[var].sel(stage=["line", "void_1.5"])
         assert np.isfinite(v).all()
     assert float(ds.lining_thrust.sel(stage="line").mean()) > 0  # compression
+
+
+def test_lining_forces_are_smooth_round_the_de_section(coupled):
+    # a lining switched on late once pushed itself into self-equilibrated membrane forces
+    # alternating -450..+450 kN/m from element to element in the DE section (its hourglass
+    # and drilling resistances were loaded by the wall's motion before it was installed)
+    _, ds, _ = coupled
+    t = ds.lining_thrust.sel(stage="line").sel(section=10.0, method="nearest").values
+    m = ds.lining_moment.sel(stage="line").sel(section=10.0, method="nearest").values
+    assert (t > 0).all(), t  # compression all round (measured 45-89 kN/m)
+    assert np.abs(np.diff(np.append(t, t[0]))).max() < 0.25 * t.mean()
+    assert np.abs(m).max() < 20e3  # N m/m; measured 5.4 at the crown, -4.5 at the springs
+
+
+def test_sphere_contact_forces_carry_the_zone_stress(coupled):
+    # Love-Weber: tr(sigma) V = sum_c f_c . l_c, and sum_i F_i r_i counts every contact's
+    # |f_c| (r_i + r_j) = |f_c| |l_c|, so over the spheres of a box the two agree up to the
+    # shear share of |f_c| and the contacts cut by the box's faces
+    summary, ds, _ = coupled
+    init = summary["stages_run"][0]
+    lo, hi = (np.array(v) for v in init["de_stress_box_m"])
+    pos = ds.particle_position.sel(stage="initial").values
+    r = ds.particle_radius.values
+    f = ds.particle_contact_force.sel(stage="initial").values
+    inside = np.all((pos >= lo) & (pos <= hi), axis=1)
+    lhs = float(np.sum(f[inside] * r[inside]))
+    trace = init["de_sigma_v_Pa"] + 2 * init["de_sigma_h_Pa"]
+    assert 0.85 < lhs / (trace * np.prod(hi - lo)) < 1.25
+    gone = ~ds.particle_active.sel(stage="void_1.5").values.astype(bool)
+    assert gone.any() and (ds.particle_contact_force.sel(stage="void_1.5").values[gone] == 0).all()

@@ -54,3 +54,35 @@ def test_bad_results_file_is_one_line(tmp_path, content):
         assert res.exit_code == 2
         assert "not a netCDF results file" in res.output and "Traceback" not in res.output
         assert not (tmp_path / cmd).exists() or not any((tmp_path / cmd).iterdir())
+
+
+def test_export_writes_the_spheres_of_each_stage(results, tmp_path):
+    # spheres added to an FE results file as a coupled run writes them (packing order)
+    import pyvista as pv
+    import xarray as xr
+
+    ds = xr.open_dataset(results).load()
+    n_st, n_p = ds.sizes["stage"], 5
+    rng = np.random.default_rng(3)
+    pos = rng.random((n_st, n_p, 3))
+    active = np.ones((n_st, n_p), bool)
+    active[-1, 2] = False  # removed by a void in the last stage
+    force = rng.random((n_st, n_p)) * 1e3
+    ds["particle_radius"] = (("particle",), np.linspace(0.1, 0.2, n_p))
+    ds["particle_position"] = (("stage", "particle", "component"), pos)
+    ds["particle_active"] = (("stage", "particle"), active)
+    ds["particle_contact_force"] = (("stage", "particle"), force)
+    path = tmp_path / "with_spheres.nc"
+    ds.to_netcdf(path)
+    res = CliRunner().invoke(main, ["export", str(path), "-o", str(tmp_path / "vtk")])
+    assert res.exit_code == 0, res.output
+    last = n_st - 1
+    cloud = pv.read(tmp_path / "vtk" / f"particles_{last:02d}_{ds.stage.values[last]}.vtp")
+    assert cloud.n_points == n_p - 1
+    keep = active[last]
+    np.testing.assert_allclose(cloud.points, pos[last, keep])
+    np.testing.assert_allclose(cloud.point_data["contact_force"], force[last, keep])
+    np.testing.assert_allclose(cloud.point_data["radius"], ds.particle_radius.values[keep])
+    np.testing.assert_allclose(cloud.point_data["displacement"], pos[last, keep] - pos[0, keep])
+    pvd = (tmp_path / "vtk" / "results.pvd").read_text()
+    assert pvd.count('part="1"') == n_st and pvd.count('part="0"') == n_st

@@ -202,12 +202,12 @@ def test_coupled_results_views_and_void_trend(coupled_results, tmp_path):
 
     views = stage_views(ds, tmp_path, render=False)
     assert ds.sizes["stage"] == 5 and len(views.max_displacement) == 5
-    assert views.particle_quantity == "displacement (mm)"
-    pos = ds.particle_position.values
-    disp = np.linalg.norm(pos - pos[0], axis=-1) * 1e3
+    # spheres coloured by their contact force, one scale over the stages
+    assert views.particle_quantity == "contact force (kN)"
+    force = ds.particle_contact_force.values * 1e-3
     active = ds.particle_active.values.astype(bool)
-    assert views.particle_range[1] == pytest.approx(np.percentile(disp[active], 99))
-    assert views.particle_max == pytest.approx(disp[active].max())
+    assert views.particle_range[1] == pytest.approx(np.percentile(force[active], 99))
+    assert views.particle_max == pytest.approx(force[active].max())
     last = stage_views(ds.isel(stage=[4]), tmp_path / "last")  # spheres, void and lining
     assert [p.name for p in last.paths] == ["view_00_void_1.25.png"]
     _check_png(last.paths[0])
