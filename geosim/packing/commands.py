@@ -23,6 +23,11 @@ log = logging.getLogger(__name__)
 
 #: Spheres in the initial sample of each radius class.
 DEFAULT_SAMPLE_SPHERES = 2000
+#: Part of the packing cache key: raised when the packing algorithm changes what it builds
+#: from the same parameters, so that packings cached by an earlier version are not reused.
+#: 2: ``tile`` no longer adds a block past a box that whole blocks cover (b1e4f8d; the
+#: built-in tunnel_quick zone had 1,058 extra spheres pressed in to 11 % overlap).
+PACKING_VERSION = 2
 
 
 def class_stress(scene, z: tuple[float, float]) -> float:
@@ -58,6 +63,7 @@ def zone_parameters(scene, sample_spheres: int = DEFAULT_SAMPLE_SPHERES,
             for k, c in enumerate(classes)
         ],
         "relax_steps": relax_steps,
+        "version": PACKING_VERSION,
     }
 
 
