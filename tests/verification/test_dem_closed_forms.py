@@ -163,18 +163,34 @@ def _confined_cluster(squeeze, seed=0, n_side=3, noise=1e-3):
     return pos, walls, rng
 
 
-def test_energy_drift_undamped_at_0_9_of_stable_step():
-    """Energy drift < 1e-4 over 1e5 undamped steps at 0.9 of the stable step (eq. 21).
+@pytest.mark.parametrize(
+    ("friction_deg", "bound"),
+    [(0.0, 1e-4),  # normal springs only: the issue's bound (measured 4.3e-6)
+     (80.0, 2e-2)],  # shear springs that never slide: measured 1.1e-2, a known limit
+    ids=["normal-springs", "shear-springs"],
+)
+def test_energy_drift_undamped_at_0_9_of_stable_step(friction_deg, bound):
+    """Energy drift over 1e5 undamped steps at 0.9 of the stable step (eq. 21).
 
-    Confined lattice, all contacts closed throughout, friction high enough that no contact
-    slides: the discrete system is conservative. The energy of the leapfrog scheme at step
-    n is ``½ Σ m v_{n-½}·v_{n+½} + ½ Σ I ω_{n-½}·ω_{n+½} + U(x_n)``, which the scheme
-    conserves exactly for linear springs (the half-step kinetic energy alone oscillates by
-    a factor up to 1/(1 − (ωΔt/2)²) at this step). Oscillations are small (1e-5 m): the
-    incremental shear spring rotated with the contact (eq. 4b) is not exactly conservative
-    at large rotations; see docs/validation_dem.md.
+    Confined lattice, all contacts closed throughout: the discrete system is conservative.
+    The energy of the leapfrog scheme at step n is ``½ Σ m v_{n-½}·v_{n+½} + ½ Σ I
+    ω_{n-½}·ω_{n+½} + U(x_n)``, which the scheme conserves exactly for linear springs (the
+    half-step kinetic energy alone oscillates by a factor up to 1/(1 − (ωΔt/2)²) at this
+    step). The drift is taken relative to the energy *in motion*, ``E − U_eq`` with
+    ``U_eq`` the springs' energy in the unperturbed (equilibrium) lattice: the lattice's
+    prestress stores ~1e5 times more, and relative to the total even a damping of 1e-4
+    that removes all motion would pass a 1e-4 bound. Without friction (normal springs
+    only) the issue's 1e-4 holds; with shear springs the incremental spring rotated with
+    the contact (eq. 4b) is not exactly conservative and the energy in motion grows by
+    ~1 % at these amplitudes (1e-5 m); see docs/validation_dem.md, Known limits.
     """
-    mats = dem.make_materials(E, 0.3, 80.0, RHO)
+    mats = dem.make_materials(E, 0.3, friction_deg, RHO)
+    pos_eq, walls_eq, _ = _confined_cluster(0.02, noise=0.0)
+    st_eq = dem.make_state(pos_eq, R, mats)
+    nl_eq = dem.NeighbourList(0.2 * R)
+    nl_eq.build(st_eq, walls_eq)
+    u_eq = dem.elastic_energy(st_eq, mats, nl_eq, walls_eq)
+
     pos, walls, rng = _confined_cluster(0.02, noise=1e-4)
     st = dem.make_state(pos, R, mats, vel=rng.normal(scale=1e-4, size=pos.shape))
     nl = dem.NeighbourList(0.2 * R)
@@ -195,10 +211,12 @@ def test_energy_drift_undamped_at_0_9_of_stable_step():
         return np.mean([energy() for _ in range(n)])
 
     e0 = window()
+    in_motion = e0 - u_eq
+    assert 1e-3 < in_motion < 1e-4 * u_eq  # a small oscillation about a prestressed state
     sol.step(100_000)
     e1 = window()
     assert sol.nl.n_builds == 1  # nothing moved far: the contact set stayed the same
-    assert abs(e1 - e0) / e0 < 1e-4
+    assert abs(e1 - e0) / in_motion < bound
 
 
 def test_damped_settle_kinetic_energy_decays_monotonically():
