@@ -32,15 +32,22 @@ def _vec(name: str, x, n: int | None = None) -> np.ndarray:
     if a.ndim != 2 or a.shape[1] != 3 or (n is not None and a.shape[0] != n):
         want = f"({n}, 3)" if n is not None else "(n, 3)"
         raise ConfigError(f"must have shape {want}", name, a.shape)
-    if not np.all(np.isfinite(a)):
-        raise ConfigError("must be finite", name, "non-finite entries")
+    _check_finite(name, a)
     return a
+
+
+def _check_finite(name: str, a: np.ndarray) -> None:
+    """Raise naming the first non-finite entry, e.g. ``spheres.pos[3, 2]: ... got nan``."""
+    bad = np.argwhere(~np.isfinite(a))
+    if bad.size:
+        where = ", ".join(str(int(k)) for k in bad[0])
+        raise ConfigError("must be finite", f"{name}[{where}]", float(a[tuple(bad[0])]))
 
 
 def _per_item(name: str, x, n: int, dtype=FLOAT) -> np.ndarray:
     a = np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=dtype), (n,)), dtype=dtype)
-    if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
-        raise ConfigError("must be finite", name, "non-finite entries")
+    if a.dtype.kind == "f":
+        _check_finite(name, a)
     return a
 
 

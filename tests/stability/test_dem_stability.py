@@ -105,31 +105,61 @@ def test_radius_ratio_10_deposition_is_stable_and_search_stays_local():
 
 
 @pytest.mark.parametrize(
-    ("kwargs", "field"),
+    ("kwargs", "expected"),
     [
-        (dict(young=0.0), "materials.young[0]"),
-        (dict(young=-1.0), "materials.young[0]"),
-        (dict(density=0.0), "materials.density[0]"),
-        (dict(stiffness_ratio=0.0), "materials.stiffness_ratio[0]"),
-        (dict(friction_deg=90.0), "materials.friction_angle[0]"),
-        (dict(friction_deg=-1.0), "materials.friction_angle[0]"),
-        (dict(damping=1.0), "materials.damping[0]"),
-        (dict(damping=-0.1), "materials.damping[0]"),
-        (dict(rolling_stiffness=-1.0), "materials.rolling_stiffness[0]"),
+        # stiffness: the contact modulus k_n (Table III) and α = k_s/k_n
+        (dict(young=0.0), "materials.young[0]: must be > 0, got 0.0"),
+        (dict(young=-1.0), "materials.young[0]: must be > 0, got -1.0"),
+        (dict(young=[E, 0.0]), "materials.young[1]: must be > 0, got 0.0"),
+        (dict(young=np.nan), "materials.young[0]: must be finite, got nan"),
+        (dict(stiffness_ratio=0.0), "materials.stiffness_ratio[0]: must be > 0, got 0.0"),
+        (dict(stiffness_ratio=-0.5), "materials.stiffness_ratio[0]: must be > 0, got -0.5"),
+        # density
+        (dict(density=0.0), "materials.density[0]: must be > 0, got 0.0"),
+        (dict(density=-2000.0), "materials.density[0]: must be > 0, got -2000.0"),
+        (dict(density=np.inf), "materials.density[0]: must be finite, got inf"),
+        # friction angle in [0°, 90°)
+        (dict(friction_deg=90.0), "materials.friction_angle[0]: must be in [0°, 90°), got 90.0"),
+        (dict(friction_deg=120.0), "materials.friction_angle[0]: must be in [0°, 90°), got 120.0"),
+        (dict(friction_deg=-1.0), "materials.friction_angle[0]: must be in [0°, 90°), got -1.0"),
+        (dict(friction_deg=np.nan), "materials.friction_angle[0]: must be in [0°, 90°), got nan"),
+        # Cundall damping in [0, 1)
+        (dict(damping=1.0), "materials.damping[0]: must be in [0, 1), got 1.0"),
+        (dict(damping=1.5), "materials.damping[0]: must be in [0, 1), got 1.5"),
+        (dict(damping=-0.1), "materials.damping[0]: must be in [0, 1), got -0.1"),
+        # rolling resistance β, η >= 0
+        (dict(rolling_stiffness=-1.0), "materials.rolling_stiffness[0]: must be in [0, inf), got -1.0"),
+        (dict(rolling_plastic=-0.1), "materials.rolling_plastic[0]: must be in [0, inf), got -0.1"),
     ],
 )
-def test_bad_material_input_names_the_field(kwargs, field):
+def test_bad_material_input_names_the_field_and_value(kwargs, expected):
     base = dict(young=E, stiffness_ratio=0.3, friction_deg=30.0, density=RHO)
     base.update(kwargs)
-    with pytest.raises(ConfigError, match=field.replace("[", r"\[").replace("]", r"\]")):
+    with pytest.raises(ConfigError) as info:
         dem.make_materials(**base)
+    assert str(info.value) == expected
 
 
-@pytest.mark.parametrize("radius", [0.0, -0.1, np.nan])
-def test_bad_radius_names_the_field(radius):
+@pytest.mark.parametrize("good", [dict(friction_deg=0.0), dict(friction_deg=89.9),
+                                  dict(damping=0.0), dict(damping=0.99)])
+def test_material_bounds_are_half_open(good):
+    """The ends that belong to [0°, 90°) and [0, 1) are accepted."""
+    base = dict(young=E, stiffness_ratio=0.3, friction_deg=30.0, density=RHO)
+    base.update(good)
+    dem.make_materials(**base)
+
+
+@pytest.mark.parametrize(
+    ("radius", "expected"),
+    [(0.0, "spheres.radius[1]: must be > 0, got 0.0"),
+     (-0.1, "spheres.radius[1]: must be > 0, got -0.1"),
+     (np.nan, "spheres.radius[1]: must be finite, got nan")],
+)
+def test_bad_radius_names_the_field(radius, expected):
     mats = dem.make_materials(E, 0.3, 30.0, RHO)
-    with pytest.raises(ValueError, match="spheres.radius"):
+    with pytest.raises(ConfigError) as info:
         dem.make_state([[0, 0, 0], [1, 0, 0]], [0.1, radius], mats)
+    assert str(info.value) == expected
 
 
 def test_time_step_above_bound_is_refused():
