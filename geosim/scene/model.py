@@ -102,6 +102,11 @@ class _DEZoneBase(Strict):
         0.38, description="target porosity of the packing"
     )
     seed: Annotated[int, Field(ge=0)] = 1
+    match_ground_weight: bool = Field(
+        False, description="scale the spheres' density so that the packed zone weighs what "
+        "the ground it replaces weighs: density = soil density / (1 - zone porosity), the "
+        "zone's porosity with its loose layers along the facets; particles.density is then "
+        "not used")
     subzones: Annotated[list[RadiusClass], Field(min_length=1)]
     particles: ParticleParameters
     interface: ContactParameters

@@ -51,9 +51,10 @@ def attach_de(tm, cache_dir: str | Path | None = None) -> DEPart:
     cache = Path(cache_dir) if cache_dir is not None else Path(".geosim-cache")
     pk, _, hit = cached(params, lambda: build_zone(scene), cache)
     p, itf = zone.particles, zone.interface
+    density = particle_density(scene, pk)
     mats = make_materials(
         young=[p.kn, itf.kn], stiffness_ratio=[p.ks_kn, itf.ks_kn],
-        friction_deg=[p.friction, itf.friction], density=[p.density, p.density],
+        friction_deg=[p.friction, itf.friction], density=[density, density],
         damping=[p.damping, p.damping],
         rolling_stiffness=[p.rolling_stiffness, itf.rolling_stiffness],
         rolling_plastic=[p.rolling_plastic, itf.rolling_plastic])
@@ -73,6 +74,19 @@ def attach_de(tm, cache_dir: str | Path | None = None) -> DEPart:
     part = DEPart(solver, interface, facets, core_facets, int(state.n), hit)
     set_facets(tm, part, keep_core=False)
     return part
+
+
+def particle_density(scene, pk) -> float:
+    """The spheres' density (kg/m³): the scene's, or with ``de_zone.match_ground_weight``
+    the soil's density over the packed zone's solid fraction, so that the zone weighs what
+    the ground it replaces weighs."""
+    zone = scene.de_zone
+    if not zone.match_ground_weight:
+        return float(zone.particles.density)
+    from geosim.geometry.layout import de_zone_volume
+
+    solid = float(np.sum(4.0 / 3.0 * np.pi * pk.radius**3)) / de_zone_volume(scene)
+    return float(scene.materials[scene.domain.material].density / solid)
 
 
 def set_facets(tm, part: DEPart, keep_core: bool) -> None:

@@ -235,6 +235,7 @@ def _initial_with_spheres(tm: TunnelModel, stage, progress) -> tuple[StageResult
     res = _run(tm, loop, stage, progress)
     res = _joined([settle, res])
     notes = {"de_settle_steps": settle.steps, "de_settle_converged": settle.converged,
+             "de_particle_density_kg_m3": float(tm.de.solver.materials.density[0]),
              **de_stress_report(tm, stage.k0)}
     if "de_sigma_v_Pa" in notes:
         notes["message"] = (
