@@ -37,3 +37,22 @@ def test_paper_tunnel_follows_tables_ii_and_iii():
     assert [z.radius_mean for z in s.de_zone.subzones] == [0.065, 0.14]
     assert s.stages[-1].radii == [0.25, 0.5, 0.75, 1.0, 1.25, 1.5]
     assert s.de_zone.particles.kn == 0.75e9 and s.de_zone.particles.ks_kn == 0.02
+
+
+def test_matched_ground_weight_makes_the_zone_weigh_what_the_ground_does():
+    # the packed zone (porosity ~0.5 with its loose layers along the facets) at the soil's
+    # unit weight: sphere mass = soil density x zone volume, whatever the packing
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from geosim.geometry.layout import de_zone_volume
+    from geosim.stages.coupled import particle_density
+
+    scene = load_scene("tunnel_quick", ["de_zone.match_ground_weight=true"])
+    radius = np.random.default_rng(1).uniform(0.12, 0.3, 2000)
+    rho = particle_density(scene, SimpleNamespace(radius=radius))
+    mass = rho * np.sum(4 / 3 * np.pi * radius**3)
+    vol = de_zone_volume(scene)
+    assert mass == pytest.approx(scene.materials["soil"].density * vol, rel=1e-12)
+    assert particle_density(load_scene("tunnel_quick"), SimpleNamespace(radius=radius)) == 3070.0
