@@ -38,8 +38,9 @@ def test_every_coupled_stage_reaches_equilibrium(coupled):
 def test_de_zone_continues_the_k0_field(coupled):
     summary, _, _ = coupled
     init = summary["stages_run"][0]
-    # horizontal stress as the field's (measured 28.7 against 28.1 kPa); the vertical one
-    # lower (44.9 against 72.1 kPa: the zone's top layers are loose, docs/validation.md)
+    # horizontal stress as the field's (measured 30.0 against 28.1 kPa); the vertical one
+    # lower (49.9 against 72.1 kPa: the zone is lighter, its layers along the facets loose,
+    # docs/validation.md)
     assert abs(init["de_sigma_h_Pa"] / init["k0_sigma_h_Pa"] - 1) < 0.25
     assert 0.4 < init["de_sigma_v_over_k0_field"] < 1.1
 
@@ -67,9 +68,9 @@ def test_lining_forces_are_smooth_round_the_de_section(coupled):
     _, ds, _ = coupled
     t = ds.lining_thrust.sel(stage="line").sel(section=10.0, method="nearest").values
     m = ds.lining_moment.sel(stage="line").sel(section=10.0, method="nearest").values
-    assert (t > 0).all(), t  # compression all round (measured 45-89 kN/m)
+    assert (t > 0).all(), t  # compression all round (measured 44-103 kN/m)
     assert np.abs(np.diff(np.append(t, t[0]))).max() < 0.25 * t.mean()
-    assert np.abs(m).max() < 20e3  # N m/m; measured 5.4 at the crown, -4.5 at the springs
+    assert np.abs(m).max() < 20e3  # N m/m; measured 3.6 at the crown, -4.8 at the springs
 
 
 def test_sphere_contact_forces_carry_the_zone_stress(coupled):
