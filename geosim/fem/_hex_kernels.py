@@ -11,6 +11,9 @@ Two integrations:
   linear in the coordinate normal to their plane, plane-stress moduli for the normal pairs.
   It is exact in pure bending of a rectangular element and free of volumetric locking.
 * 2x2x2 Gauss with B-bar (mean dilatation, selective reduced): the accuracy reference.
+* incompatible modes (Wilson et al. 1973, with the Taylor, Beresford & Wilson 1976
+  correction), linear elastic only: three bubble modes (1 - xi^2), (1 - eta^2), (1 - zeta^2)
+  per displacement component, condensed once per element into a 24x24 stiffness.
 
 Scratch rows ``work[e]`` (``WORK`` float64) avoid any allocation in the loop.
 """
@@ -480,6 +483,189 @@ def hex_stiffness_rows(conn, mat, Km, Gm, Em, num, full, bgrad, vol, gamma, fram
                 for i in range(3):
                     out_rows[e, a, i] += abs(fe[a, i])
             out_diag[e, j // 3, j % 3] = fe[j // 3, j % 3]
+
+
+@njit(cache=True)
+def _add_bt_d_b(ga, gb, K, G, wt, kmat, r0, c0):
+    """kmat[r0 + 3a + i, c0 + 3b + j] += wt (B_a^T D B_b)_ij for gradient rows ga (na, 3), gb (nb, 3).
+
+    B_a is the (6, 3) strain-displacement block of gradient g_a (Voigt xx yy zz xy yz zx,
+    engineering shears), D isotropic with lam = K - 2G/3:
+    (B_a^T D B_b)_ij = lam g_ai g_bj + G (g_aj g_bi + delta_ij g_a . g_b).
+    """
+    lam = K - 2.0 * G / 3.0
+    for a in range(ga.shape[0]):
+        for b in range(gb.shape[0]):
+            dot = ga[a, 0] * gb[b, 0] + ga[a, 1] * gb[b, 1] + ga[a, 2] * gb[b, 2]
+            for i in range(3):
+                for j in range(3):
+                    v = lam * ga[a, i] * gb[b, j] + G * ga[a, j] * gb[b, i]
+                    if i == j:
+                        v += G * dot
+                    kmat[r0 + 3 * a + i, c0 + 3 * b + j] += wt * v
+
+
+@njit(cache=True)
+def _cholesky_solve(a, rhs):
+    """Overwrite rhs (n, m) with a^-1 rhs for symmetric positive definite a (n, n); a is destroyed."""
+    n = a.shape[0]
+    for j in range(n):
+        d = a[j, j]
+        for k in range(j):
+            d -= a[j, k] * a[j, k]
+        if d <= 0.0:
+            return False
+        d = math.sqrt(d)
+        a[j, j] = d
+        for i in range(j + 1, n):
+            v = a[i, j]
+            for k in range(j):
+                v -= a[i, k] * a[j, k]
+            a[i, j] = v / d
+    for c in range(rhs.shape[1]):
+        for i in range(n):
+            v = rhs[i, c]
+            for k in range(i):
+                v -= a[i, k] * rhs[k, c]
+            rhs[i, c] = v / a[i, i]
+        for i in range(n - 1, -1, -1):
+            v = rhs[i, c]
+            for k in range(i + 1, n):
+                v -= a[k, i] * rhs[k, c]
+            rhs[i, c] = v / a[i, i]
+    return True
+
+
+@njit(parallel=True, cache=True)
+def hexim_stiffness(x, conn, mat, Km, Gm, dn, wj, out_ke, out_ok):
+    """Condensed stiffness of incompatible-modes hex8 elements (computed once, at build time).
+
+    u = sum_a N_a u_a + sum_k P_k alpha_k, P = (1 - xi^2, 1 - eta^2, 1 - zeta^2), one
+    alpha_k (3,) per mode (Wilson, Taylor, Peterson & Doherty 1973). The modes' gradients use
+    the centroid Jacobian J0 and the factor det J0 / det J (Taylor, Beresford & Wilson 1976):
+    dP_k/dx = (det J0 / det J) J0^-T dP_k/dxi, so int dP_k/dx dV = 0 and a linear field,
+    which makes alpha = 0, passes the patch test on any mesh. With 2x2x2 Gauss,
+    K_uu = sum_g wJ_g B_g^T D B_g, K_ua = sum_g wJ_g B_g^T D G_g, K_aa = sum_g wJ_g G_g^T D G_g,
+    and the modes are condensed statically: K_e = K_uu - K_ua K_aa^-1 K_au.
+
+    Parameters
+    ----------
+    x : (n_nodes, 3) float64, m
+    conn : (n_hex, 8) int64
+    mat : (n_hex,) int64; Km, Gm : (n_mat,) float64, Pa (bulk and shear moduli)
+    dn : (n_hex, 8, 8, 3) float64, 1/m, dN_a/dx at the Gauss points (:func:`hex_geometry`)
+    wj : (n_hex, 8) float64, m^3, Gauss weight times det J
+    out_ke : (n_hex, 24, 24) float64, N/m, written; DOF 3 a + i is component i of node a
+    out_ok : (n_hex,) bool, False where K_aa was not positive definite
+    """
+    ne = conn.shape[0]
+    for e in prange(ne):
+        jac = np.empty((3, 3))
+        inv0 = np.empty((3, 3))
+        dref = np.empty((8, 3))
+        gm = np.empty((3, 3))  # dP_k/dx_i at one Gauss point, row k
+        kua = np.zeros((24, 9))
+        kaa = np.zeros((9, 9))
+        kau = np.empty((9, 24))
+        ke = out_ke[e]
+        m = mat[e]
+        K, G = Km[m], Gm[m]
+        for r in range(24):
+            for c in range(24):
+                ke[r, c] = 0.0
+        _jac_at(x, conn[e], 0.0, 0.0, 0.0, jac, dref)
+        det0 = _inv_det3(jac, inv0)
+        g = 0
+        for gz in (-GP, GP):
+            for gy in (-GP, GP):
+                for gx in (-GP, GP):
+                    det = wj[e, g]  # the Gauss weight is 1
+                    xg = (gx, gy, gz)
+                    for k in range(3):
+                        for i in range(3):
+                            # dP_k/dxi_j = -2 xi_k delta_jk
+                            gm[k, i] = (det0 / det) * (-2.0 * xg[k]) * inv0[k, i]
+                    _add_bt_d_b(dn[e, g], dn[e, g], K, G, det, ke, 0, 0)
+                    _add_bt_d_b(dn[e, g], gm, K, G, det, kua, 0, 0)
+                    _add_bt_d_b(gm, gm, K, G, det, kaa, 0, 0)
+                    g += 1
+        for r in range(9):
+            for c in range(24):
+                kau[r, c] = kua[c, r]
+        out_ok[e] = _cholesky_solve(kaa, kau)  # kau <- K_aa^-1 K_au
+        for r in range(24):
+            for c in range(24):
+                acc = 0.0
+                for k in range(9):
+                    acc += kua[r, k] * kau[k, c]
+                ke[r, c] -= acc
+        for r in range(24):  # exact symmetry against round-off
+            for c in range(r + 1, 24):
+                v = 0.5 * (ke[r, c] + ke[c, r])
+                ke[r, c] = v
+                ke[c, r] = v
+
+
+@njit(parallel=True, cache=True)
+def hexim_forces(u, conn, active, mat, Km, Gm, ke, bgrad, vol, stress, strain, work, out_fe):
+    """Internal forces of incompatible-modes hex8 elements, f_e = K_e u_e + V B^T sigma_0.
+
+    K_e (:func:`hexim_stiffness`) is the condensed linear elastic stiffness. The element-mean
+    strain is B u_e with the uniform gradient B (``bgrad``): the modes' gradients integrate
+    to zero over the element, so they add nothing to the mean. The stress, the element mean,
+    is advanced by D (B u_e - strain[e]); sigma_0 = stress - D B u_e is the part not produced
+    by the displacement (an initial, e.g. geostatic, stress), which is constant over the
+    element and so loads the nodes by V B^T sigma_0 and the condensed modes not at all.
+    Inactive elements write zeros and keep their state.
+
+    Parameters
+    ----------
+    u : (n_nodes, 3) float64, m
+    ke : (n_hex, 24, 24) float64, N/m
+    bgrad : (n_hex, 8, 3) float64, 1/m; vol : (n_hex,) float64, m^3
+    stress, strain : (n_hex, 6) float64 (Pa; -), element means, updated in place
+    work : (n_hex, WORK) float64 scratch
+    out_fe : (n_hex, 8, 3) float64, N, element nodal forces (written)
+    """
+    ne = conn.shape[0]
+    for e in prange(ne):
+        fe = out_fe[e]
+        for a in range(8):
+            fe[a, 0] = 0.0
+            fe[a, 1] = 0.0
+            fe[a, 2] = 0.0
+        if not active[e]:
+            continue
+        w = work[e]
+        ce = conn[e]
+        for a in range(8):
+            n = ce[a]
+            w[O_UE + 3 * a] = u[n, 0]
+            w[O_UE + 3 * a + 1] = u[n, 1]
+            w[O_UE + 3 * a + 2] = u[n, 2]
+        k_e = ke[e]
+        for r in range(24):
+            acc = 0.0
+            for c in range(24):
+                acc += k_e[r, c] * w[O_UE + c]
+            fe[r // 3, r % 3] = acc
+        m = mat[e]
+        eps = w[O_Q:O_Q + 6]
+        _strain_from(bgrad[e], w, eps)
+        de = w[O_G:O_G + 6]
+        se = strain[e]
+        for k in range(6):
+            de[k] = eps[k] - se[k]
+            se[k] = eps[k]
+        s = stress[e]
+        _elastic_into(s, de, Km[m], Gm[m])
+        s0 = w[O_S:O_S + 6]
+        for k in range(6):
+            s0[k] = -s[k]
+        _elastic_into(s0, eps, Km[m], Gm[m])  # -sigma_0 = D eps - stress
+        for k in range(6):
+            s0[k] = -s0[k]
+        _add_btsigma(bgrad[e], s0, vol[e], fe)
 
 
 @njit(cache=True)

@@ -497,21 +497,23 @@ def run_footing(phi: float = 0.0, c: float = 10e3, n_fine: int = 8, B: float = 2
 
 
 def beam_table(meshes=((10, 2, 2), (20, 4, 4), (40, 8, 8)), ends: str = "fixed",
-               nu: float | None = None, tol: float = 1e-6, relax: bool = True) -> list[dict]:
+               nu: float | None = None, tol: float = 1e-6, relax: bool = True,
+               integration: str = "one_point") -> list[dict]:
     """Rows of the beam's speed-against-error table (docs/validation_fem.md, sect. 2).
 
     Each mesh is solved by the relaxation (force ratio ``tol``; skipped if ``relax`` is
-    False) and by :func:`solve_direct`; a row holds the elements, relaxation steps and wall
-    time, both errors against :func:`timoshenko_clamped_udl` and the predicted span term
-    :func:`one_point_span_term`. Prints one line per mesh.
+    False) and by :func:`solve_direct`, with the hex8 ``integration``; a row holds the
+    elements, relaxation steps and wall time, both errors against
+    :func:`timoshenko_clamped_udl` and the predicted span term :func:`one_point_span_term`.
+    Prints one line per mesh.
     """
     p = dict(BEAM)
     if nu is not None:
         p["nu"] = nu
     rows = []
     for n in meshes:
-        d = run_beam(tuple(n), nu=nu, ends=ends, solver="direct")
-        r = run_beam(tuple(n), nu=nu, ends=ends, tol=tol) if relax else None
+        d = run_beam(tuple(n), integration, nu=nu, ends=ends, solver="direct")
+        r = run_beam(tuple(n), integration, nu=nu, ends=ends, tol=tol) if relax else None
         row = {"mesh": "x".join(map(str, n)), "elements": d["elements"],
                "steps": r["steps"] if r else 0, "wall": r["wall"] if r else float("nan"),
                "converged": bool(r["result"].converged) if r else None,

@@ -18,10 +18,10 @@ from geosim.errors import ConfigError, MeshError
 from geosim.fem import _hex_kernels as hk
 from geosim.fem import _shell_kernels as sk
 from geosim.fem._dr_kernels import assemble_nodal, gather, incidence
-from geosim.fem.materials import Material, MaterialTable
+from geosim.fem.materials import ELASTIC, Material, MaterialTable
 from geosim.mesh.arrays import Mesh
 
-INTEGRATIONS = ("one_point", "full")
+INTEGRATIONS = ("one_point", "full", "incompatible")
 # Below this many elements the kernels run on one thread: waking the thread pool costs more
 # than the work, and on a loaded machine a descheduled worker stalls every step.
 PARALLEL_MIN_ELEMENTS = 4000
@@ -45,6 +45,7 @@ class HexData:
     diag: np.ndarray  # (e, 8, 3) K_ii
     ptr: np.ndarray
     slots: np.ndarray
+    ke: np.ndarray = field(default_factory=lambda: np.zeros((0, 24, 24)))  # (e, 24, 24) incompatible
 
     @property
     def n(self) -> int:
@@ -87,8 +88,9 @@ class FEModel:
     ----------
     mesh : Mesh
     materials : MaterialTable
-    integration : {"one_point", "full"}
-        Hex8 one-point with hourglass control, or 2x2x2 with B-bar.
+    integration : {"one_point", "full", "incompatible"}
+        Hex8 one-point with hourglass control, 2x2x2 with B-bar, or incompatible modes
+        (linear elastic only, condensed per element into ``hex.ke``).
     hourglass : float
         Scale of the physical hourglass stiffness (1 = exact pure bending of a
         rectangular element); used by one-point hexes and shells.
@@ -125,7 +127,7 @@ class FEModel:
 
     @property
     def n_ip_hex(self) -> int:
-        return 1 if self.integration == "one_point" else 8
+        return 8 if self.integration == "full" else 1
 
     @property
     def n_dof(self) -> int:
@@ -194,7 +196,9 @@ def build_model(
         Material id per element.
     shell_thickness : float or (n_shell,) float, m
         Required when the mesh has shells; each must be > 0.
-    integration : {"one_point", "full"}
+    integration : {"one_point", "full", "incompatible"}
+        ``"incompatible"``: Wilson's incompatible modes with the Taylor-Beresford-Wilson
+        correction, statically condensed once per element; linear elastic materials only.
     hourglass : float
         Scale of the physical hourglass stiffness, >= 0.
     drilling : float
@@ -207,7 +211,8 @@ def build_model(
     MeshError
         An element with a non-positive Jacobian (named by index), or a degenerate shell.
     ConfigError
-        Invalid material, id, thickness or option.
+        Invalid material, id, thickness or option; a Mohr-Coulomb hex material with
+        ``integration="incompatible"``.
     """
     mats = materials if isinstance(materials, MaterialTable) else MaterialTable.from_materials(materials)
     if integration not in INTEGRATIONS:
@@ -223,6 +228,14 @@ def build_model(
     if ne == 0 and ns == 0:
         raise MeshError("mesh has neither hex8 nor quad4 elements")
     hmat = _ids(hex_material, ne, "hex_material", mats.n)
+    if integration == "incompatible" and ne:
+        plastic = np.flatnonzero(mats.kind[np.unique(hmat)] != ELASTIC)
+        if plastic.size:
+            mid = int(np.unique(hmat)[plastic[0]])
+            raise ConfigError(
+                f"the incompatible-modes hex8 is linear elastic only (its internal modes are "
+                f"condensed once, at build time), but hex material {mid} is Mohr-Coulomb; "
+                f"use 'one_point' or 'full'", "integration", integration)
     smat = _ids(shell_material, ns, "shell_material", mats.n)
     # --- hexes
     conn = mesh.hex8
@@ -247,14 +260,26 @@ def build_model(
     full = integration == "full"
     rows = np.zeros((ne, 8, 3))
     diag = np.zeros((ne, 8, 3))
-    if ne:
+    ke = np.zeros((0, 24, 24))
+    if ne and integration == "incompatible":
+        ke = np.zeros((ne, 24, 24))
+        ok = np.zeros(ne, bool)
+        hk.hexim_stiffness(x, conn, hmat, mats.K, mats.G, dn, wj, ke, ok)
+        if not ok.all():
+            e = int(np.flatnonzero(~ok)[0])
+            raise MeshError(f"hex8 element {e}: the incompatible modes' stiffness is singular "
+                            f"at nodes {conn[e].tolist()}")
+        rows[:] = np.abs(ke).sum(axis=2).reshape(ne, 8, 3)
+        diag[:] = np.diagonal(ke, axis1=1, axis2=2).reshape(ne, 8, 3)
+    elif ne:
         hk.hex_stiffness_rows(conn, hmat, mats.K, mats.G, mats.E, mats.nu, full, bgrad, vol, gamma,
                               frame, half, float(hourglass), dn, wj, rows, diag)
     if not full:
         dn = np.zeros((0, 8, 8, 3))
         wj = np.zeros((0, 8))
     ptr, slots = incidence(conn, nn)
-    hexd = HexData(conn, hmat, bgrad, vol, gamma, frame, half, dn, wj, lumped, rows, diag, ptr, slots)
+    hexd = HexData(conn, hmat, bgrad, vol, gamma, frame, half, dn, wj, lumped, rows, diag, ptr, slots,
+                   ke)
     # --- shells
     sconn = mesh.quad4
     if ns:
@@ -444,6 +469,10 @@ def _internal_forces(model: FEModel, state: FEState, out_f: np.ndarray,
                            mats.tension, h.bgrad, h.vol, h.gamma, h.frame, h.half, model.hourglass,
                            state.hex_stress[:, 0, :], state.hex_strain[:, 0, :],
                            state.hex_epv[:, 0], state.hex_hq, state.hex_hg, sc["work"], sc["fe"])
+        elif model.integration == "incompatible":
+            hk.hexim_forces(state.u, h.conn, model.hex_active, h.mat, mats.K, mats.G, h.ke,
+                            h.bgrad, h.vol, state.hex_stress[:, 0, :], state.hex_strain[:, 0, :],
+                            sc["work"], sc["fe"])
         else:
             hk.hex8_forces(state.u, h.conn, model.hex_active, h.mat, mats.kind, mats.K, mats.G,
                            mats.c, mats.sin_phi, mats.cos_phi, mats.sin_psi, mats.tension,

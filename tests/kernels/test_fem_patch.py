@@ -26,7 +26,7 @@ def hooke(eps):
     return np.array([s[0, 0], s[1, 1], s[2, 2], s[0, 1], s[1, 2], s[2, 0]])
 
 
-@pytest.mark.parametrize("integration", ["one_point", "full"])
+@pytest.mark.parametrize("integration", ["one_point", "full", "incompatible"])
 def test_linear_field_gives_constant_stress_and_balanced_interior(integration):
     mesh, inner = distorted_block()
     model = build_model(mesh, [Material(E=E, nu=NU)], integration=integration)
@@ -49,3 +49,36 @@ def test_distortion_really_changes_the_element_shapes():
     from geosim.fem._hex_kernels import HG
 
     assert np.abs(model.hex.gamma - HG[None]).max() > 1e-2
+
+
+def test_incompatible_stiffness_is_symmetric_with_six_rigid_modes():
+    # the condensed 24x24 matrices on the distorted mesh: symmetric, singular exactly in
+    # the six rigid-body modes (no spurious zero-energy mode)
+    mesh, inner = distorted_block()
+    model = build_model(mesh, [Material(E=E, nu=NU)], integration="incompatible")
+    ke = model.hex.ke
+    assert np.abs(ke - ke.transpose(0, 2, 1)).max() < 1e-12 * np.abs(ke).max()
+    ev = np.linalg.eigvalsh(ke)
+    scale = ev[:, -1:]
+    assert np.all(np.abs(ev[:, :6]) < 1e-10 * scale)
+    assert np.all(ev[:, 6] > 1e-4 * scale[:, 0])
+
+
+def test_incompatible_carries_an_initial_stress():
+    # a stress set as a stress (geostatic) loads the nodes by V B^T sigma_0 and is then
+    # advanced by D B du, as in the other elements
+    from geosim.fem import set_initial_stress
+
+    mesh, inner = distorted_block()
+    model = build_model(mesh, [Material(E=E, nu=NU)], integration="incompatible")
+    st = new_state(model)
+    s0 = np.array([-1e5, -2e5, -3e5, 1e4, 0.0, -2e4])
+    set_initial_stress(model, st, s0)
+    f = np.zeros_like(st.u)
+    internal_forces(model, st, f)
+    assert np.abs(f[inner]).max() < 1e-10 * np.abs(f).max()
+    st.u[:] = mesh.nodes @ A.T
+    internal_forces(model, st, f)
+    expect = s0 + hooke(0.5 * (A + A.T))
+    assert np.abs(st.hex_stress - expect).max() < 1e-10 * np.abs(expect).max()
+    assert np.abs(f[inner]).max() < 1e-10 * np.abs(f).max()

@@ -61,3 +61,24 @@ def test_time_step_above_bound_is_refused():
         Relaxation(model, st, mass="physical", dt=1.01 * rel.dt_crit)
     with pytest.raises(SolverError, match="density"):
         Relaxation(build_model(mesh, [Material(E=1e6, nu=0.3)]), st, mass="physical")
+
+
+def test_mohr_coulomb_with_incompatible_modes_is_refused():
+    # the internal modes are condensed once with the elastic moduli: plasticity cannot act
+    mesh = box_hex8((2, 1, 1), (2.0, 1.0, 1.0))
+    mats = [Material(E=1e6, nu=0.3),
+            Material(E=1e6, nu=0.3, kind="mohr_coulomb", c=1e3, phi=30.0, psi=0.0)]
+    with pytest.raises(ConfigError) as exc:
+        build_model(mesh, mats, hex_material=np.array([0, 1]), integration="incompatible")
+    assert str(exc.value) == (
+        "integration: the incompatible-modes hex8 is linear elastic only (its internal modes "
+        "are condensed once, at build time), but hex material 1 is Mohr-Coulomb; use "
+        "'one_point' or 'full', got 'incompatible'")
+    # elastic elements with a Mohr-Coulomb material in the table but unused: accepted
+    build_model(mesh, mats, hex_material=0, integration="incompatible")
+
+
+def test_unknown_integration_lists_the_valid_ones():
+    with pytest.raises(ConfigError, match=r"integration: must be one of \('one_point', 'full', "
+                       r"'incompatible'\), got 'reduced'"):
+        build_model(box_hex8((1, 1, 1), (1, 1, 1)), [Material(E=1e6, nu=0.3)], integration="reduced")

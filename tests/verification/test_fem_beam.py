@@ -11,6 +11,10 @@ fixed 3-D end faces are stiffer than the beam-theory clamp by about 0.6 % at nu 
 at nu = 0), and with end sections free to contract the 3-D solid converges to the
 reference. Together they keep 4x4x20 at -2.9 %: the issue's 1 % at that mesh is not met,
 and the strict xfail below says so until it is.
+
+The incompatible-modes hex8 (Wilson-Taylor, condensed per element) is exact in pure bending
+too and gives the same errors to within 0.1 % (-2.93 % at 4x4x20): it does not meet the
+target either.
 """
 
 import functools
@@ -27,8 +31,8 @@ MESHES = ((10, 2, 2), (20, 4, 4), (40, 8, 8))
 
 
 @functools.cache
-def direct(n, nu=None, ends="fixed"):
-    return run_beam(n, nu=nu, ends=ends, solver="direct")["error"]
+def direct(n, nu=None, ends="fixed", integration="one_point"):
+    return run_beam(n, integration, nu=nu, ends=ends, solver="direct")["error"]
 
 
 def richardson(errs):
@@ -45,14 +49,15 @@ def test_reference_formula():
     assert w == pytest.approx(eb * (1 + 0.0295), rel=1e-3)
 
 
+@pytest.mark.parametrize("integration", ["one_point", "incompatible"])
 @pytest.mark.parametrize("nu", [0.0, 0.25, 0.45])
 @pytest.mark.parametrize("n", [(20, 4, 4), (5, 1, 1), (20, 2, 6)])
-def test_pure_bending_is_exact(n, nu):
+def test_pure_bending_is_exact(n, nu, integration):
     # nodal values of the 3-D pure-bending field (anticlastic terms included) are in
     # equilibrium with zero force off the end faces, and the end moment is E I k
     L, b, h, E, k = 10.0, 0.5, 0.5, 30e6, 1e-3
     mesh = box_hex8(n, (L, b, h))
-    model = build_model(mesh, [Material(E=E, nu=nu)])
+    model = build_model(mesh, [Material(E=E, nu=nu)], integration=integration)
     st = new_state(model)
     x = mesh.nodes
     y, z = x[:, 1] - b / 2, x[:, 2] - h / 2
@@ -110,10 +115,35 @@ def test_beam_theory_ends_converge_to_timoshenko():
     assert one_point_span_term(20, **BEAM) == pytest.approx(-0.0098, abs=1e-4)
 
 
-@pytest.mark.xfail(strict=True, reason="issue #3 item 2: 4x4x20 is -2.92 % (span term -0.97 %, "
-                   "fixed-face Poisson constraint -1.66 %, rest -0.29 %); docs/validation_fem.md sect. 2")
-def test_within_one_percent_at_4x4x20():
-    assert abs(direct((20, 4, 4))) < 0.01
+def test_incompatible_three_meshes_error_and_rate():
+    # the incompatible-modes element on the issue's case (fully fixed end faces)
+    errs = [direct(n, integration="incompatible") for n in MESHES]
+    assert errs == pytest.approx([-0.07285, -0.02933, -0.01403], abs=5e-5)
+    p, limit = richardson(errs)
+    assert 1.4 < p < 1.6  # measured 1.51: the clamp-corner singularity, as for one-point
+    assert -0.0065 < limit < -0.005  # measured -0.57 %: the 3-D fixed-face solid again
+    # the same discrete behaviour as the one-point assumed-strain element, within 0.1 %
+    # (0.08 % at 10x2x2, 0.01 % at 20x4x4) ...
+    for n, e in zip(MESHES, errs, strict=True):
+        assert abs(e - direct(n)) < 1e-3
+    # ... and identical at nu = 0, where both reduce to the same rectangular element
+    for n in MESHES[:2]:
+        assert direct(n, 0.0, integration="incompatible") == pytest.approx(direct(n, 0.0), abs=1e-5)
+
+
+def test_incompatible_relaxation_reaches_the_direct_solution():
+    r = run_beam((20, 4, 4), "incompatible")
+    d = run_beam((20, 4, 4), "incompatible", solver="direct")
+    assert r["result"].converged
+    assert abs(r["value"] / d["value"] - 1.0) < 1e-5
+
+
+@pytest.mark.xfail(strict=True, reason="issue #3 item 2: 4x4x20 is -2.92 % one-point (span term "
+                   "-0.97 %, fixed-face Poisson constraint -1.66 %, rest -0.29 %), -2.93 % "
+                   "incompatible modes; docs/validation_fem.md sect. 2")
+@pytest.mark.parametrize("integration", ["one_point", "incompatible"])
+def test_within_one_percent_at_4x4x20(integration):
+    assert abs(direct((20, 4, 4), integration=integration)) < 0.01
 
 
 @pytest.mark.slow
