@@ -1,6 +1,6 @@
-"""Finite elements of geosim: hex8 (one-point + hourglass, or 2x2x2 B-bar), Belytschko-Tsay
-shells, elastic and Mohr-Coulomb materials, adaptive dynamic relaxation (Dang & Meguid 2011,
-sect. 2.2-2.5.1).
+"""Finite elements of geosim: hex8 (one-point + hourglass, 2x2x2 B-bar, or incompatible modes
+for elastic parts), Belytschko-Tsay shells, elastic and Mohr-Coulomb materials, adaptive
+dynamic relaxation (Dang & Meguid 2011, sect. 2.2-2.5.1).
 
 Typical use::
 

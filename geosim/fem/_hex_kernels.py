@@ -541,7 +541,8 @@ def hexim_stiffness(x, conn, mat, Km, Gm, dn, wj, out_ke, out_ok):
     """Condensed stiffness of incompatible-modes hex8 elements (computed once, at build time).
 
     u = sum_a N_a u_a + sum_k P_k alpha_k, P = (1 - xi^2, 1 - eta^2, 1 - zeta^2), one
-    alpha_k (3,) per mode (Wilson, Taylor, Peterson & Doherty 1973). The modes' gradients use
+    alpha_k (3,) per mode (Wilson, Taylor, Doherty &
+    Ghaboussi 1973). The modes' gradients use
     the centroid Jacobian J0 and the factor det J0 / det J (Taylor, Beresford & Wilson 1976):
     dP_k/dx = (det J0 / det J) J0^-T dP_k/dxi, so int dP_k/dx dV = 0 and a linear field,
     which makes alpha = 0, passes the patch test on any mesh. With 2x2x2 Gauss,
