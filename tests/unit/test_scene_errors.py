@@ -24,6 +24,17 @@ def _delete(d: dict, path: list):
 
 # (id, mutation, substrings the one-line message must contain)
 CASES = [
+    ("negative sphere stiffness", lambda d: _set(d, ["de_zone", "particles", "kn"], -1.0),
+     ["de_zone.particles.kn: must be > 0, got -1.0"]),
+    ("zero sphere density", lambda d: _set(d, ["de_zone", "particles", "density"], 0.0),
+     ["de_zone.particles.density: must be > 0, got 0.0"]),
+    ("sphere friction 95 degrees", lambda d: _set(d, ["de_zone", "particles", "friction"], 95.0),
+     ["de_zone.particles.friction: must be < 90, got 95.0"]),
+    ("Cundall damping 1.5", lambda d: _set(d, ["de_zone", "particles", "damping"], 1.5),
+     ["de_zone.particles.damping: must be < 1, got 1.5"]),
+    ("negative sphere radius",
+     lambda d: _set(d, ["de_zone", "subzones", 0, "radius_mean"], -0.1),
+     ["de_zone.subzones[0].radius_mean: must be > 0, got -0.1"]),
     ("negative diameter", lambda d: _set(d, ["tunnel", "diameter"], -4.0),
      ["tunnel.diameter: must be > 0, got -4.0"]),
     ("diameter not a number", lambda d: _set(d, ["tunnel", "diameter"], "big"),
