@@ -33,6 +33,9 @@ class Case:
         The resolution at which ``tolerance`` must hold.
     tolerance : float
         Bound on |relative error| at ``target``.
+    recompute : callable(inputs) -> float, optional
+        The reference recomputed from a record's ``inputs`` alone (what makes
+        ``verify.json`` self-contained; checked by ``tests/unit/test_verify_harness.py``).
     """
 
     name: str
@@ -43,6 +46,7 @@ class Case:
     target: Any
     tolerance: float
     tags: tuple[str, ...] = field(default_factory=tuple)
+    recompute: Callable[[dict], float] | None = None
 
 
 REGISTRY: dict[str, Case] = {}
@@ -58,12 +62,41 @@ def register(case: Case) -> Case:
 # ------------------------------------------------------------------ finite elements
 
 
+def _fem(name: str):
+    from geosim.verify import fem
+
+    return getattr(fem, name)
+
+
+register(Case(
+    name="fem_patch_test",
+    reference="constant stress of a linear displacement field on a distorted 3x3x3 hex8 "
+              "mesh (sigma = 2 mu eps + lambda tr(eps) I)",
+    run=lambda integration: _fem("patch_test")(integration),
+    quick=["one_point", "full", "incompatible"],
+    full=["one_point", "full", "incompatible"],
+    target=None,
+    tolerance=1e-10,
+    tags=("fem", "hex8"),
+    recompute=lambda inputs: _fem("patch_reference")(inputs),
+))
+
+
+def _beam_reference(inputs: dict) -> float:
+    from geosim.fem.cases import timoshenko_clamped_udl
+
+    return timoshenko_clamped_udl(inputs["L"], inputs["b"], inputs["h"], inputs["E"],
+                                  inputs["nu"], inputs["q"])
+
+
 def _fem_beam(n):
     from geosim.fem.cases import BEAM, run_beam
 
     out = run_beam(tuple(n))
     out["inputs"] = {**BEAM, "mesh": list(n), "supports": "both end faces fully fixed",
                      "load": "pressure q/b on the top face"}
+    out["quantity"] = "midspan deflection (m)"
+    out.pop("result", None)
     return out
 
 
@@ -77,6 +110,20 @@ register(Case(
     target=(20, 4, 4),
     tolerance=0.01,
     tags=("fem", "hex8"),
+    recompute=_beam_reference,
+))
+
+register(Case(
+    name="fem_plate",
+    reference="simply supported square plate, uniform load: Navier series with the Mindlin "
+              "correction (Timoshenko & Woinowsky-Krieger 1959, sect. 30)",
+    run=lambda n: _fem("plate")(n),
+    quick=[5, 10],
+    full=[5, 10, 20],
+    target=10,
+    tolerance=0.005,
+    tags=("fem", "shell"),
+    recompute=lambda inputs: _fem("plate_reference")(inputs),
 ))
 
 
@@ -86,6 +133,9 @@ def _fem_triaxial(psi):
     out = run_triaxial(psi=psi)
     out["inputs"] = {"sigma3": 100e3, "phi": 30.0, "psi": psi, "c": 0.0, "E": 150e6,
                      "nu": 0.28, "formula": "q = sigma3 (Kp - 1) + 2 c sqrt(Kp)"}
+    out["quantity"] = "peak deviator (Pa)"
+    for k in ("q", "eps_a", "eps_v"):
+        out.pop(k, None)
     return out
 
 
@@ -98,6 +148,40 @@ register(Case(
     target=None,  # every resolution (both dilatancy angles) must meet the tolerance
     tolerance=0.005,
     tags=("fem", "material"),
+    recompute=lambda i: _mc_peak(i["sigma3"], i["c"], i["phi"]),
+))
+
+
+def _mc_peak(sigma3: float, c: float, phi: float) -> float:
+    from geosim.fem.cases import mc_triaxial_peak
+
+    return mc_triaxial_peak(sigma3, c, phi)
+
+
+register(Case(
+    name="fem_strip_footing",
+    reference="smooth rigid strip on weightless Mohr-Coulomb ground, phi = 0: Prandtl (1920) "
+              "q_u = (2 + pi) c; B-bar hex8, pressure at 0.1 B settlement",
+    run=lambda n_fine: _fem("footing")(n_fine),
+    quick=[12],  # the coarsest mesh within 5 % (n_fine = 10 gives +5.4 %)
+    full=[6, 10, 12, 14],
+    target=12,
+    tolerance=0.05,
+    tags=("fem", "hex8", "material"),
+    recompute=lambda inputs: _fem("footing_reference")(inputs),
+))
+
+register(Case(
+    name="fem_kirsch",
+    reference="unlined circular hole, plane strain, biaxial far field: Kirsch (1898) hoop "
+              "stress and radial displacement at the wall (the worse of the two)",
+    run=lambda n: _fem("kirsch_hole")(n),
+    quick=[8, 16],
+    full=[8, 16, 32],
+    target=16,
+    tolerance=0.03,
+    tags=("fem", "hex8", "tunnel"),
+    recompute=lambda inputs: _fem("kirsch_reference")(inputs),
 ))
 
 
@@ -122,10 +206,33 @@ register(Case(
     target=None,
     tolerance=0.05,
     tags=("fem", "shell", "tunnel"),
+    recompute=lambda inputs: _tunnel_reference(inputs),
 ))
 
 
+def _tunnel_reference(i: dict) -> float:
+    from geosim.verify.references import lined_tunnel
+
+    ref = lined_tunnel(i["p_v"], i["k0"], i["radius"], i["soil"]["E"], i["soil"]["nu"],
+                       i["lining"]["E"], i["lining"]["nu"], i["lining"]["t"],
+                       [i["angle_deg"]], i["slip"])
+    return float(getattr(ref, i["quantity"])[0])
+
+
 # ------------------------------------------------------------------ coupled (paper sect. 4)
+
+
+def _sphere_on_reference(kind: str, i: dict) -> float:
+    from geosim.fem.cases import navier_plate_centre, timoshenko_clamped_udl
+    from geosim.stages.structures import navier_plate_point_centre, timoshenko_clamped_point
+
+    if kind == "beam":
+        return (timoshenko_clamped_udl(i["L"], i["b"], i["h"], i["E"], i["nu"],
+                                       i["pressure"] * i["b"])
+                + timoshenko_clamped_point(i["L"], i["b"], i["h"], i["E"], i["nu"],
+                                           i["sphere_weight"]))
+    return (navier_plate_centre(i["a"], i["t"], i["E"], i["nu"], i["pressure"])
+            + navier_plate_point_centre(i["a"], i["t"], i["E"], i["nu"], i["sphere_weight"]))
 
 
 def _sphere_on(kind: str, damping: float) -> dict:
@@ -164,7 +271,8 @@ def _sphere_on(kind: str, damping: float) -> dict:
     inputs.update(E=m.young, nu=m.poisson, pressure=load, sphere_weight=scene.sphere.weight,
                   cundall_damping=damping)
     return {"value": w, "reference": ref, "error": w / ref - 1.0, "steps": run.result.steps,
-            "wall": wall, "inputs": inputs, "converged": run.result.converged}
+            "wall": wall, "inputs": inputs, "converged": run.result.converged,
+            "quantity": "midspan deflection (m)" if kind == "beam" else "centre deflection (m)"}
 
 
 register(Case(
@@ -177,6 +285,7 @@ register(Case(
     target=None,
     tolerance=0.01,
     tags=("coupled",),
+    recompute=lambda inputs: _sphere_on_reference("beam", inputs),
 ))
 
 register(Case(
@@ -188,6 +297,68 @@ register(Case(
     target=None,
     tolerance=0.005,
     tags=("coupled",),
+    recompute=lambda inputs: _sphere_on_reference("plate", inputs),
+))
+
+
+# ------------------------------------------------------------------ discrete elements
+
+
+def _dem(name: str):
+    from geosim.verify import dem
+
+    return getattr(dem, name)
+
+
+register(Case(
+    name="dem_two_sphere_collision",
+    reference="head-on elastic collision of equal spheres: contact duration "
+              "t_c = pi sqrt(m*/K_n), m* = m/2, K_n of eq. 6a",
+    run=lambda n: _dem("two_sphere_collision")(n),
+    quick=[20, 200, 2000],  # steps per contact duration
+    full=[20, 200, 2000],
+    target=None,
+    tolerance=2e-3,
+    tags=("dem",),
+    recompute=lambda inputs: _dem("collision_reference")(inputs),
+))
+
+register(Case(
+    name="dem_sphere_on_plane",
+    reference="sphere resting on a plane wall: static overlap m g / K_n, K_n in series "
+              "(eq. 6a), wall as stiff as the sphere and 1e4 times stiffer",
+    run=lambda ratio: _dem("sphere_on_plane")(ratio),
+    quick=[1.0, 1e4],  # wall modulus / sphere modulus
+    full=[1.0, 1e4],
+    target=None,
+    tolerance=1e-6,
+    tags=("dem",),
+    recompute=lambda inputs: _dem("resting_reference")(inputs),
+))
+
+
+# ------------------------------------------------------------------ packing (issue #6)
+
+
+def _packing(name: str):
+    from geosim.verify import packing
+
+    return getattr(packing, name)
+
+
+register(Case(
+    name="packing_triaxial",
+    reference="DE sample of workflows/triaxial.toml (Table III micro-parameters, not "
+              "recalibrated) in a servo-controlled triaxial at 100 kPa: peak deviator "
+              "against the drained Mohr-Coulomb peak of the target soil (phi = 30 deg)",
+    run=lambda n: _packing("packing_triaxial")(n),
+    quick=[500, 2000],  # spheres in the sample
+    full=[500, 1000, 2000],
+    target=2000,  # the scene's sample
+    # issue #6: phi_peak within 2 deg of 30 deg; as a deviator, the tighter side (-11.5 %)
+    tolerance=0.115,
+    tags=("dem", "packing"),
+    recompute=lambda inputs: _packing("triaxial_reference")(inputs),
 ))
 
 

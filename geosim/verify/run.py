@@ -49,6 +49,7 @@ def run_cases(quick: bool = True, only: list[str] | None = None,
                     "elements": out.get("elements"),
                     "wall_time_s": float(out.get("wall", time.perf_counter() - t0)),
                     "passed": passes(case, res, error), "tolerance": case.tolerance,
+                    "target": case.target, "quantity": out.get("quantity"),
                     "reference_source": case.reference,
                 }
             except Exception as exc:  # a failing case is recorded, the others still run
@@ -84,6 +85,14 @@ def write_report(records: list[dict], out: Path, quick: bool) -> dict[str, Path]
         lines.append(f"| {r['case']} | {r['resolution']} | {r['computed']:.6g} | "
                      f"{r['reference']:.6g} | {r['relative_error']:+.2e} | {r['steps']} | "
                      f"{r['wall_time_s']:.2f} | {mark} |")
+    total = sum(r["wall_time_s"] for r in records)
+    lines += ["", f"Total wall time of the case runs: {total:.1f} s. Pass: within the "
+              "tolerance at the case's target resolution (blank: not the target).", ""]
+    quantities = {}
+    for r in records:
+        if r.get("quantity"):
+            quantities.setdefault(r["case"], r["quantity"])
+    lines += [f"- `{name}`: computed and reference are {q}" for name, q in quantities.items()]
     with atomic_path(paths["md"]) as tmp:
         tmp.write_text("\n".join(lines) + "\n")
     _plot(records, paths["png"])

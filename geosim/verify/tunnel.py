@@ -35,7 +35,7 @@ def wished_in_place(near: float = 0.4, thickness: float = 0.2, overrides=()) -> 
     st0 = scene.stages[0]
     ref = lined_tunnel(st0.uniform_stress, st0.k0, scene.tunnel.diameter / 2, soil.young,
                        soil.poisson, lin.young, lin.poisson, thickness, g.angle_deg, "none")
-    out = {"fe": {}, "reference": {}, "errors": {}}
+    out = {"fe": {}, "reference": {}, "errors": {}, "angle_deg": {}}
     for name, angle in (("crown", 0.0), ("spring_line", 90.0)):
         k = int(np.argmin(np.abs((g.angle_deg - angle + 180.0) % 360.0 - 180.0)))
         for q in ("thrust", "moment"):
@@ -43,6 +43,7 @@ def wished_in_place(near: float = 0.4, thickness: float = 0.2, overrides=()) -> 
             fe_v, ref_v = float(f[q][k]), float(getattr(ref, q)[k])
             out["fe"][key], out["reference"][key] = fe_v, ref_v
             out["errors"][key] = fe_v / ref_v - 1.0
+            out["angle_deg"][key] = float(g.angle_deg[k])
     worst = max(out["errors"], key=lambda k: abs(out["errors"][k]))
     steps = sum(r.result.steps for r in tm.records)
     return {
@@ -50,7 +51,11 @@ def wished_in_place(near: float = 0.4, thickness: float = 0.2, overrides=()) -> 
         "error": out["errors"][worst], "worst": worst, "details": out,
         "elements": len(tm.mesh.hex8), "shells": len(tm.mesh.quad4), "steps": steps,
         "wall": wall, "converged": all(r.result.converged for r in tm.records),
-        "inputs": {"p_v": st0.uniform_stress, "k0": st0.k0, "radius": 2.0,
+        "quantity": "the worst of thrust (N/m) and moment (N m/m) at the crown and spring "
+                    "line, named in the inputs",
+        "inputs": {"p_v": st0.uniform_stress, "k0": st0.k0,
+                   "radius": scene.tunnel.diameter / 2,
+                   "quantity": worst.split("_", 1)[0], "angle_deg": out["angle_deg"][worst],
                    "soil": {"E": soil.young, "nu": soil.poisson},
                    "lining": {"E": lin.young, "nu": lin.poisson, "t": thickness},
                    "slip": "none", "mesh_near": near},

@@ -48,3 +48,72 @@ def test_midpoint_error_is_what_the_rule_predicts(registry):
     for r in recs:
         n = r["resolution"]
         assert r["relative_error"] == pytest.approx(-1 / (4 * n * n), rel=1e-9)
+
+
+# ------------------------------------------------------------------ the registered cases
+
+#: Cases cheap enough (well under a second each) to run here at one resolution; the others
+#: run in the slow test below.
+CHEAP = {"fem_patch_test": "full", "fem_beam": (10, 2, 2), "fem_plate": 5,
+         "fem_mohr_coulomb_triaxial": 0.0, "fem_kirsch": 8, "dem_two_sphere_collision": 20,
+         "dem_sphere_on_plane": 1e4}
+
+
+def test_every_registered_case_can_recompute_its_reference():
+    assert set(CHEAP) <= set(vc.REGISTRY)
+    for name, case in vc.REGISTRY.items():
+        assert case.recompute is not None, name
+        assert case.quick and case.full, name
+        if case.target is not None:
+            assert any(vc._same(case.target, r) for r in case.quick), name
+
+
+def _check_recompute(name, resolution, tmp_path):
+    from geosim.verify.run import _jsonable
+
+    case = vc.REGISTRY[name]
+    out = case.run(resolution)
+    # what verify.json holds: the inputs after a JSON round trip, nothing else
+    path = tmp_path / "rec.json"
+    path.write_text(json.dumps(_jsonable({"inputs": out["inputs"],
+                                          "reference": out["reference"]})))
+    rec = json.loads(path.read_text())
+    assert case.recompute(rec["inputs"]) == pytest.approx(rec["reference"], rel=1e-12), name
+    assert out["error"] == pytest.approx(out["value"] / out["reference"] - (
+        0.0 if name in ("fem_patch_test", "fem_kirsch") else 1.0), rel=1e-9, abs=1e-15)
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(CHEAP))
+def test_cheap_case_inputs_recompute_the_reference(name, tmp_path):
+    _check_recompute(name, CHEAP[name], tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(set(vc.REGISTRY) - set(CHEAP)))
+def test_costly_case_inputs_recompute_the_reference(name, tmp_path):
+    coarse = {"fem_strip_footing": 6}  # a coarser mesh than verify's (16 s against 31 s)
+    _check_recompute(name, coarse.get(name, vc.REGISTRY[name].quick[0]), tmp_path)
+
+
+def test_references_of_the_costly_cases_from_their_inputs():
+    # the values each formula must give for the inputs the cases record
+    import math
+
+    c = vc.REGISTRY
+    assert c["fem_strip_footing"].recompute({"c": 10e3, "phi": 0.0}) == pytest.approx(
+        (2 + math.pi) * 10e3)
+    tri = {"confinement": 100e3, "target": {"cohesion": 0.0, "friction": 30.0}}
+    assert c["packing_triaxial"].recompute(tri) == pytest.approx(200e3)
+    # the tolerance is issue #6's 2 degrees on phi, as a deviator, rounded down
+    from geosim.verify.packing import deviator_tolerance
+
+    assert c["packing_triaxial"].tolerance <= deviator_tolerance() < 0.116
+    # the spring line's hoop stress 3 p - K0 p = 250 kPa at the wall, approached by the
+    # centroid angles of the first ring
+    k = {"a": 2.0, "R": 10.0, "p": 100e3, "K0": 0.5, "E": 150e6, "nu": 0.28, "mesh": [64, 64],
+         "worst": "hoop"}
+    assert c["fem_kirsch"].recompute(k) == pytest.approx(250e3, rel=1e-3)
+    beam = {"L": 10.0, "b": 0.5, "h": 0.5, "E": 30e6, "nu": 0.25, "pressure": 0.0,
+            "sphere_weight": 0.0}
+    assert c["coupled_sphere_on_beam"].recompute(beam) == 0.0

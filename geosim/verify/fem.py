@@ -1,0 +1,170 @@
+"""Finite-element verification cases of ``geosim verify`` around :mod:`geosim.fem.cases`.
+
+Each function runs one case at one resolution and returns the record fields of
+:mod:`geosim.verify.cases` (``value``, ``reference``, ``error``, ``steps``, ``wall``,
+``inputs``, ``quantity``); each ``*_reference(inputs)`` recomputes the reference from the
+record's ``inputs`` alone.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+# ------------------------------------------------------------------ patch test
+
+#: Displacement gradient and translation of the patch test's linear field (m/m, m).
+PATCH_GRADIENT = [[1.0e-3, 2.0e-4, -3.0e-4], [5.0e-4, -8.0e-4, 1.0e-4], [-2.0e-4, 6.0e-4, 4.0e-4]]
+PATCH_TRANSLATION = [1e-3, -2e-3, 5e-4]
+PATCH = {"E": 30e6, "nu": 0.25, "mesh": [3, 3, 3], "box": [1.0, 1.2, 0.9],
+         "interior_jitter": 0.09, "seed": 3}
+
+
+def hooke_stress(strain: np.ndarray, E: float, nu: float) -> np.ndarray:
+    """Isotropic linear elastic stress (xx yy zz xy yz zx), Pa, of a 3x3 strain tensor:
+    ``sigma = 2 mu eps + lambda tr(eps) I``."""
+    lam = E * nu / ((1 + nu) * (1 - 2 * nu))
+    mu = E / (2 * (1 + nu))
+    s = 2 * mu * strain + lam * np.trace(strain) * np.eye(3)
+    return np.array([s[0, 0], s[1, 1], s[2, 2], s[0, 1], s[1, 2], s[2, 0]])
+
+
+def patch_reference(inputs: dict) -> float:
+    """Largest |stress component| of the exact constant stress of the linear field, Pa."""
+    a = np.asarray(inputs["gradient"], dtype=float)
+    return float(np.abs(hooke_stress(0.5 * (a + a.T), inputs["E"], inputs["nu"])).max())
+
+
+def patch_test(integration: str) -> dict:
+    """Distorted 3x3x3 hex8 block (interior nodes jittered) under a linear displacement field.
+
+    Every Gauss point must carry the constant stress of the field; the error is the largest
+    deviation of any stress component at any element over the largest exact component.
+    """
+    from geosim.fem import Material, build_model, internal_forces, new_state
+    from geosim.mesh.structured import box_hex8
+
+    p = PATCH
+    mesh = box_hex8(tuple(p["mesh"]), tuple(p["box"]))
+    x = mesh.nodes
+    top = np.array(p["box"]) - 1e-9
+    inner = np.flatnonzero(np.all((x > 1e-9) & (x < top), axis=1))
+    rng = np.random.default_rng(p["seed"])
+    x[inner] += rng.uniform(-p["interior_jitter"], p["interior_jitter"], size=(len(inner), 3))
+    model = build_model(mesh, [Material(E=p["E"], nu=p["nu"])], integration=integration)
+    st = new_state(model)
+    a = np.array(PATCH_GRADIENT)
+    st.u[:] = mesh.nodes @ a.T + np.array(PATCH_TRANSLATION)
+    f = np.zeros_like(st.u)
+    t0 = time.perf_counter()
+    internal_forces(model, st, f)
+    wall = time.perf_counter() - t0
+    exact = hooke_stress(0.5 * (a + a.T), p["E"], p["nu"])
+    dev = float(np.abs(st.hex_stress - exact).max())
+    ref = float(np.abs(exact).max())
+    inputs = {**p, "integration": integration, "gradient": PATCH_GRADIENT,
+              "translation": PATCH_TRANSLATION,
+              "interior_force_ratio": float(np.abs(f[inner]).max() / np.abs(f).max())}
+    return {"value": dev, "reference": ref, "error": dev / ref, "steps": 1, "wall": wall,
+            "elements": model.hex.n, "inputs": inputs,
+            "quantity": "max |sigma_FE - sigma_exact| (Pa) against max |sigma_exact|"}
+
+
+# ------------------------------------------------------------------ plate
+
+
+def plate_reference(inputs: dict) -> float:
+    from geosim.fem.cases import navier_plate_centre
+
+    return navier_plate_centre(inputs["a"], inputs["t"], inputs["E"], inputs["nu"], inputs["q"])
+
+
+def plate(n: int) -> dict:
+    from geosim.fem.cases import PLATE, run_plate
+
+    out = run_plate(n)
+    out["inputs"] = {**PLATE, "mesh": [n, n], "element": "Belytschko-Tsay quad4",
+                     "supports": "hard simple support on all four edges",
+                     "load": "uniform pressure q"}
+    out["quantity"] = "centre deflection (m)"
+    for k in ("result", "state", "model"):
+        out.pop(k, None)
+    return out
+
+
+# ------------------------------------------------------------------ Kirsch
+
+KIRSCH = {"a": 2.0, "R": 10.0, "p": 100e3, "K0": 0.5, "E": 150e6, "nu": 0.28}
+
+
+def _kirsch_wall(inputs: dict):
+    """Exact hoop stress at the first ring's centroid angles and u_r at the wall nodes.
+
+    Those are the angles :func:`geosim.fem.cases.run_kirsch` compares at: element k of
+    the first ring spans theta_k to theta_k+1 (k pi/(2n)), its centroid lies at the mid
+    angle; the wall nodes at k pi/(2n), k = 0..n.
+    """
+    from geosim.fem.cases import kirsch
+
+    n, a = inputs["mesh"][0], inputs["a"]
+    sx, sz = -inputs["K0"] * inputs["p"], -inputs["p"]
+    mid = (np.arange(n) + 0.5) * np.pi / (2 * n)
+    nodes = np.arange(n + 1) * np.pi / (2 * n)
+    hoop = kirsch(a, mid, a, sx, sz, inputs["E"], inputs["nu"])[1]
+    ur = kirsch(a, nodes, a, sx, sz, inputs["E"], inputs["nu"])[3]
+    return float(np.abs(hoop).max()), float(np.abs(ur).max())
+
+
+def kirsch_reference(inputs: dict) -> float:
+    """max |exact| of the quantity (hoop stress, Pa, or u_r, m) named in ``inputs['worst']``."""
+    hoop, ur = _kirsch_wall(inputs)
+    return hoop if inputs["worst"] == "hoop" else ur
+
+
+def kirsch_hole(n: int) -> dict:
+    """Unlined hole (:func:`geosim.fem.cases.run_kirsch`, one-point hex8, n x n ring).
+
+    ``run_kirsch`` returns the two relative errors (max |FE - exact| over max |exact| on the
+    wall); the record keeps the worse of the two as max |FE - exact| against max |exact|.
+    """
+    from geosim.fem.cases import run_kirsch
+
+    out = run_kirsch(n, **KIRSCH)
+    worst = "hoop" if out["error_hoop"] >= out["error_ur"] else "u_r"
+    inputs = {**KIRSCH, "mesh": [n, n], "integration": "one_point", "worst": worst,
+              "far_field": "sigma_z = -p, sigma_x = -K0 p (tension positive), exact "
+                           "Kirsch traction on r = R", "error_hoop": out["error_hoop"],
+              "error_ur": out["error_ur"]}
+    ref = kirsch_reference(inputs)
+    return {"value": out["error"] * ref, "reference": ref, "error": out["error"],
+            "steps": out["steps"], "wall": out["wall"], "elements": out["elements"],
+            "inputs": inputs,
+            "quantity": "max |FE - Kirsch| on the wall against max |Kirsch|, for the worse "
+                        "of hoop stress (Pa) and u_r (m), named in the inputs"}
+
+
+# ------------------------------------------------------------------ strip footing
+
+FOOTING = {"phi": 0.0, "c": 10e3, "B": 2.0, "E": 10e6, "nu": 0.3, "settle": 0.1, "n_inc": 10,
+           "ramp": 1000, "tol": 1e-6, "integration": "full"}
+
+
+def footing_reference(inputs: dict) -> float:
+    from geosim.fem.cases import prandtl
+
+    return prandtl(inputs["c"], inputs["phi"])
+
+
+def footing(n_fine: int) -> dict:
+    """Smooth rigid strip on weightless Mohr-Coulomb ground (:func:`run_footing`, B-bar)."""
+    from geosim.fem.cases import run_footing
+
+    out = run_footing(n_fine=n_fine, **FOOTING)
+    out["inputs"] = {**FOOTING, "n_fine": n_fine, "psi": FOOTING["phi"],
+                     "domain": "half model 5B x 3B, rough base, smooth sides",
+                     "formula": "q_u = c N_c, N_c = 2 + pi at phi = 0 (Prandtl 1920)"}
+    out["quantity"] = "footing pressure at a settlement of 0.1 B (Pa)"
+    for k in ("pressures", "settlements"):
+        out.pop(k, None)
+    return out
