@@ -109,11 +109,13 @@ def _plot(records: list[dict], path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(7, 5))
     cases = sorted({r["case"] for r in records if "relative_error" in r})
-    for name in cases:
+    colours = plt.get_cmap("tab20").colors
+    for k, name in enumerate(cases):
         rs = [r for r in records if r["case"] == name and "relative_error" in r]
         t = [max(r["wall_time_s"], 1e-4) for r in rs]
         e = [max(abs(r["relative_error"]), 1e-16) for r in rs]
-        ax.loglog(t, e, "o-", label=name)
+        ax.loglog(t, e, "osD^v<>"[k % 7] + "-", color=colours[(2 * k) % 20 + (2 * k) // 20 % 2],
+                  label=name)
     ax.set_xlabel("wall time (s)")
     ax.set_ylabel("|relative error|")
     ax.set_title("geosim verification: error against cost")
