@@ -319,7 +319,10 @@ def export_cmd(results: str, output: str) -> None:
 @click.option("-o", "--output", "output", type=click.Path(file_okay=False), default="verify",
               show_default=True, help="Folder for verify.json, verify.md and verify.png.")
 @click.option("--case", "cases", multiple=True, metavar="NAME",
-              help="Run only this case (repeatable): fem_beam, fem_mohr_coulomb_triaxial, ...")
+              help="Run only this case (repeatable): fem_patch_test, fem_beam, fem_plate, "
+                   "fem_mohr_coulomb_triaxial, fem_strip_footing, fem_kirsch, "
+                   "tunnel_wished_in_place, coupled_sphere_on_beam, coupled_sphere_on_plate, "
+                   "dem_two_sphere_collision, dem_sphere_on_plane, packing_triaxial.")
 def verify(quick: bool, output: str, cases: tuple[str, ...]) -> None:
     """Run every verification case at several resolutions against its reference.
 

@@ -117,3 +117,13 @@ def test_references_of_the_costly_cases_from_their_inputs():
     beam = {"L": 10.0, "b": 0.5, "h": 0.5, "E": 30e6, "nu": 0.25, "pressure": 0.0,
             "sphere_weight": 0.0}
     assert c["coupled_sphere_on_beam"].recompute(beam) == 0.0
+
+
+def test_cli_help_names_every_case():
+    from click.testing import CliRunner
+
+    from geosim.cli import main
+    from geosim.verify.cases import REGISTRY
+
+    out = CliRunner().invoke(main, ["verify", "--help"], terminal_width=400).output
+    assert all(name in out for name in REGISTRY), out
