@@ -159,6 +159,26 @@ def pack_command(scene: str | Path | None, output: str | Path,
     return summary
 
 
+def triaxial_sample_spec(sc):
+    """The sample, triaxial stage and target material of a triaxial scene.
+
+    The mean radius is the one that fills the scene's cube with its ``n_spheres`` at its
+    porosity (radii uniform within the spread). Returns ``(SampleSpec, stage, material)``.
+    """
+    smp, pp = sc.sample, sc.sample.particles
+    stage = next(s for s in sc.stages if s.kind == "triaxial")
+    target = sc.materials[sc.target]
+    mean_r = ((1 - smp.porosity) * smp.size**3 / (smp.n_spheres * 4 / 3 * math.pi
+                                                   * (1 + smp.radius_spread**2))) ** (1 / 3)
+    spec = SampleSpec(n_spheres=smp.n_spheres, radius_mean=mean_r,
+                      radius_spread=smp.radius_spread, porosity=smp.porosity,
+                      stress=stage.confinement, kn=pp.kn, ks_kn=pp.ks_kn, friction=pp.friction,
+                      rolling_stiffness=pp.rolling_stiffness,
+                      rolling_plastic=pp.rolling_plastic, density=pp.density,
+                      damping=pp.damping, seed=smp.seed)
+    return spec, stage, target
+
+
 def calibrate_command(scene: str | Path | None, output_dir: str | Path,
                       overrides: tuple[str, ...] = (), max_iter: int = 6,
                       axial_strain: float | None = None, strain_rate: float | None = None
@@ -177,17 +197,7 @@ def calibrate_command(scene: str | Path | None, output_dir: str | Path,
     sc = load_scene(scene, tuple(overrides))
     if sc.kind != "triaxial":
         raise ConfigError("must be a triaxial scene to calibrate", "kind", sc.kind)
-    smp, pp = sc.sample, sc.sample.particles
-    stage = next(s for s in sc.stages if s.kind == "triaxial")
-    target = sc.materials[sc.target]
-    mean_r = ((1 - smp.porosity) * smp.size**3 / (smp.n_spheres * 4 / 3 * math.pi
-                                                   * (1 + smp.radius_spread**2))) ** (1 / 3)
-    spec = SampleSpec(n_spheres=smp.n_spheres, radius_mean=mean_r,
-                      radius_spread=smp.radius_spread, porosity=smp.porosity,
-                      stress=stage.confinement, kn=pp.kn, ks_kn=pp.ks_kn, friction=pp.friction,
-                      rolling_stiffness=pp.rolling_stiffness,
-                      rolling_plastic=pp.rolling_plastic, density=pp.density,
-                      damping=pp.damping, seed=smp.seed)
+    spec, stage, target = triaxial_sample_spec(sc)
     sample = make_sample(spec)
     cal, best = calibrate(sample, target, stage.confinement,
                           axial_strain=axial_strain or stage.axial_strain,
@@ -213,4 +223,4 @@ def calibrate_command(scene: str | Path | None, output_dir: str | Path,
 
 
 __all__ = ["box_porosity", "build_zone", "calibrate_command", "pack_command",
-           "zone_parameters"]
+           "triaxial_sample_spec", "zone_parameters"]

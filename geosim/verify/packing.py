@@ -9,8 +9,6 @@ The scene's micro-parameters (Table III) are used as they are; the calibration s
 
 from __future__ import annotations
 
-import math
-
 #: Porosity of every verify sample: the scene's 0.40 is out of reach below ~2,000 spheres
 #: (frictionless compaction jams at 0.430 for 500, 0.415 for 1,000); 0.43 is the porosity
 #: of docs/packing.md's 500-sphere measurements.
@@ -34,23 +32,14 @@ def packing_triaxial(n_spheres: int) -> dict:
     :func:`geosim.packing.triaxial.run_triaxial`; the peak deviator against the target's."""
     import time
 
-    from geosim.packing.sample import SampleSpec, make_sample
+    from geosim.packing.commands import triaxial_sample_spec
+    from geosim.packing.sample import make_sample
     from geosim.packing.triaxial import run_triaxial
     from geosim.scene.load import load_scene
 
     sc = load_scene("triaxial", [f"sample.n_spheres={n_spheres}", f"sample.porosity={POROSITY}"])
-    smp, pp = sc.sample, sc.sample.particles
-    stage = next(s for s in sc.stages if s.kind == "triaxial")
-    target = sc.materials[sc.target]
-    # the mean radius that fills the cube at the porosity (as geosim calibrate does)
-    mean_r = ((1 - smp.porosity) * smp.size**3 / (smp.n_spheres * 4 / 3 * math.pi
-                                                   * (1 + smp.radius_spread**2))) ** (1 / 3)
-    spec = SampleSpec(n_spheres=smp.n_spheres, radius_mean=mean_r,
-                      radius_spread=smp.radius_spread, porosity=smp.porosity,
-                      stress=stage.confinement, kn=pp.kn, ks_kn=pp.ks_kn, friction=pp.friction,
-                      rolling_stiffness=pp.rolling_stiffness,
-                      rolling_plastic=pp.rolling_plastic, density=pp.density,
-                      damping=pp.damping, seed=smp.seed)
+    spec, stage, target = triaxial_sample_spec(sc)
+    smp, pp, mean_r = sc.sample, sc.sample.particles, spec.radius_mean
     t0 = time.perf_counter()
     sample = make_sample(spec)
     t_sample = time.perf_counter() - t0
