@@ -385,11 +385,22 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
 
 
 def _joined(runs: list[StageResult]) -> StageResult:
-    """One result for consecutive runs of a stage: steps and times added, the last's state."""
+    """One result for consecutive runs of a stage: steps and times added, the last's state.
+
+    The message is the last run's, with the totals in place of its own steps and time
+    (``... after N steps in T s``), and the number of runs said when there are several.
+    """
+    import re
+
     last = runs[-1]
     steps = np.cumsum([0] + [r.steps for r in runs])
-    return StageResult(last.converged, int(steps[-1]), float(sum(r.wall_time for r in runs)),
-                       last.force_ratio, last.energy_ratio, last.dt, last.message,
+    wall = float(sum(r.wall_time for r in runs))
+    total = f"after {int(steps[-1])} steps in {wall:.3g} s"
+    if len(runs) > 1:
+        total += f" ({len(runs)} runs)"
+    message = re.sub(r"after \d+ steps in \S+ s", lambda _m: total, last.message, count=1)
+    return StageResult(last.converged, int(steps[-1]), wall,
+                       last.force_ratio, last.energy_ratio, last.dt, message,
                        np.concatenate([r.history_step + o for r, o in zip(runs, steps[:-1],
                                                                           strict=True)]),
                        np.concatenate([r.history_force for r in runs]))
