@@ -19,13 +19,9 @@ from __future__ import annotations
 
 import json
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 import xarray as xr
-
-if TYPE_CHECKING:  # the plan is built by geosim.sweep.run, which calls combine()
-    from geosim.sweep.run import SweepPlan
 
 
 def coordinate_values(values: list) -> np.ndarray:
@@ -78,13 +74,15 @@ def _common_stages(opened: list[xr.Dataset]) -> list | None:
     return longest if all(s == longest[:len(s)] for s in lists) else None
 
 
-def combine(plan: SweepPlan) -> xr.Dataset:
+def combine(plan) -> xr.Dataset:
     """Read the finished members' ``results.nc`` and build the combined dataset.
 
     Parameters
     ----------
-    plan
-        The sweep, its members with their final ``state`` and ``error``.
+    plan : geosim.sweep.run.SweepPlan
+        The sweep, its members with their final ``state`` and ``error`` (built by
+        :mod:`geosim.sweep.run`, which calls this; not imported here, so that the two
+        modules do not import each other).
 
     Returns
     -------
