@@ -62,23 +62,24 @@ def register(case: Case) -> Case:
 # ------------------------------------------------------------------ finite elements
 
 
-def _fem(name: str):
-    from geosim.verify import fem
+def _runner(module: str, name: str):
+    """``geosim.verify.<module>.<name>``, imported when a case runs (the solvers are heavy)."""
+    from geosim.verify import dem, fem, packing
 
-    return getattr(fem, name)
+    return getattr({"fem": fem, "dem": dem, "packing": packing}[module], name)
 
 
 register(Case(
     name="fem_patch_test",
     reference="constant stress of a linear displacement field on a distorted 3x3x3 hex8 "
               "mesh (sigma = 2 mu eps + lambda tr(eps) I)",
-    run=lambda integration: _fem("patch_test")(integration),
+    run=lambda integration: _runner("fem", "patch_test")(integration),
     quick=["one_point", "full", "incompatible"],
     full=["one_point", "full", "incompatible"],
     target=None,
     tolerance=1e-10,
     tags=("fem", "hex8"),
-    recompute=lambda inputs: _fem("patch_reference")(inputs),
+    recompute=lambda inputs: _runner("fem", "patch_reference")(inputs),
 ))
 
 
@@ -117,13 +118,13 @@ register(Case(
     name="fem_plate",
     reference="simply supported square plate, uniform load: Navier series with the Mindlin "
               "correction (Timoshenko & Woinowsky-Krieger 1959, sect. 30)",
-    run=lambda n: _fem("plate")(n),
+    run=lambda n: _runner("fem", "plate")(n),
     quick=[5, 10],
     full=[5, 10, 20],
     target=10,
     tolerance=0.005,
     tags=("fem", "shell"),
-    recompute=lambda inputs: _fem("plate_reference")(inputs),
+    recompute=lambda inputs: _runner("fem", "plate_reference")(inputs),
 ))
 
 
@@ -162,26 +163,26 @@ register(Case(
     name="fem_strip_footing",
     reference="smooth rigid strip on weightless Mohr-Coulomb ground, phi = 0: Prandtl (1920) "
               "q_u = (2 + pi) c; B-bar hex8, pressure at 0.1 B settlement",
-    run=lambda n_fine: _fem("footing")(n_fine),
+    run=lambda n_fine: _runner("fem", "footing")(n_fine),
     quick=[12],  # the coarsest mesh within 5 % (n_fine = 10 gives +5.4 %)
     full=[6, 10, 12, 14],
     target=12,
     tolerance=0.05,
     tags=("fem", "hex8", "material"),
-    recompute=lambda inputs: _fem("footing_reference")(inputs),
+    recompute=lambda inputs: _runner("fem", "footing_reference")(inputs),
 ))
 
 register(Case(
     name="fem_kirsch",
     reference="unlined circular hole, plane strain, biaxial far field: Kirsch (1898) hoop "
               "stress and radial displacement at the wall (the worse of the two)",
-    run=lambda n: _fem("kirsch_hole")(n),
+    run=lambda n: _runner("fem", "kirsch_hole")(n),
     quick=[8, 16],
     full=[8, 16, 32],
     target=16,
     tolerance=0.03,
     tags=("fem", "hex8", "tunnel"),
-    recompute=lambda inputs: _fem("kirsch_reference")(inputs),
+    recompute=lambda inputs: _runner("fem", "kirsch_reference")(inputs),
 ))
 
 
@@ -304,46 +305,34 @@ register(Case(
 # ------------------------------------------------------------------ discrete elements
 
 
-def _dem(name: str):
-    from geosim.verify import dem
-
-    return getattr(dem, name)
-
-
 register(Case(
     name="dem_two_sphere_collision",
     reference="head-on elastic collision of equal spheres: contact duration "
               "t_c = pi sqrt(m*/K_n), m* = m/2, K_n of eq. 6a",
-    run=lambda n: _dem("two_sphere_collision")(n),
+    run=lambda n: _runner("dem", "two_sphere_collision")(n),
     quick=[20, 200, 2000],  # steps per contact duration
     full=[20, 200, 2000],
     target=None,
     tolerance=2e-3,
     tags=("dem",),
-    recompute=lambda inputs: _dem("collision_reference")(inputs),
+    recompute=lambda inputs: _runner("dem", "collision_reference")(inputs),
 ))
 
 register(Case(
     name="dem_sphere_on_plane",
     reference="sphere resting on a plane wall: static overlap m g / K_n, K_n in series "
               "(eq. 6a), wall as stiff as the sphere and 1e4 times stiffer",
-    run=lambda ratio: _dem("sphere_on_plane")(ratio),
+    run=lambda ratio: _runner("dem", "sphere_on_plane")(ratio),
     quick=[1.0, 1e4],  # wall modulus / sphere modulus
     full=[1.0, 1e4],
     target=None,
     tolerance=1e-6,
     tags=("dem",),
-    recompute=lambda inputs: _dem("resting_reference")(inputs),
+    recompute=lambda inputs: _runner("dem", "resting_reference")(inputs),
 ))
 
 
 # ------------------------------------------------------------------ packing (issue #6)
-
-
-def _packing(name: str):
-    from geosim.verify import packing
-
-    return getattr(packing, name)
 
 
 register(Case(
@@ -351,14 +340,14 @@ register(Case(
     reference="DE sample of workflows/triaxial.toml (Table III micro-parameters, not "
               "recalibrated) in a servo-controlled triaxial at 100 kPa: peak deviator "
               "against the drained Mohr-Coulomb peak of the target soil (phi = 30 deg)",
-    run=lambda n: _packing("packing_triaxial")(n),
+    run=lambda n: _runner("packing", "packing_triaxial")(n),
     quick=[500, 2000],  # spheres in the sample
     full=[500, 1000, 2000],
     target=2000,  # the scene's sample
     # issue #6: phi_peak within 2 deg of 30 deg; as a deviator, the tighter side (-11.5 %)
     tolerance=0.115,
     tags=("dem", "packing"),
-    recompute=lambda inputs: _packing("triaxial_reference")(inputs),
+    recompute=lambda inputs: _runner("packing", "triaxial_reference")(inputs),
 ))
 
 
