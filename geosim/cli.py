@@ -264,11 +264,13 @@ def calibrate(scene: str, output: str, max_iter: int, overrides: tuple[str, ...]
 @click.argument("results", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "output", type=click.Path(file_okay=False), default=None,
               help="Folder for the pictures (default: beside RESULTS).")
-def plot(results: str, output: str | None) -> None:
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing; only errors.")
+def plot(results: str, output: str | None, quiet: bool) -> None:
     """Draw the pictures of a RESULTS.nc file written by geosim run.
 
     A 3-D view per stage (the ground by displacement, the lining by bending moment, the
-    spheres by displacement; one colour scale for all stages), the lining forces round the
+    spheres by their contact force, or by displacement in results that do not record it;
+    one colour scale for all stages), the lining forces round the
     lining at the middle section (thrust, shear, moment, one line per stage), the polar
     lining diagrams, the forces along the tunnel axis at the crown and the spring line
     (lining_axis.png, the DE zone shaded), the surface settlement trough with its Gaussian
@@ -287,15 +289,15 @@ def plot(results: str, output: str | None) -> None:
     except (tomllib.TOMLDecodeError, KeyError, TypeError):
         diameter = None
     out = Path(output) if output else Path(results).parent
-    for p in plot_results(ds, out, diameter):
-        click.echo(f"wrote {p}")
+    plot_results(ds, out, diameter, say=None if quiet else lambda p: click.echo(f"wrote {p}"))
 
 
 @main.command(name="export")
 @click.argument("results", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "output", type=click.Path(file_okay=False), default="vtk",
               show_default=True, help="Folder for the .vtu/.vtp files and the .pvd collection.")
-def export_cmd(results: str, output: str) -> None:
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing; only errors.")
+def export_cmd(results: str, output: str, quiet: bool) -> None:
     """Export a RESULTS.nc file to VTK for ParaView: one .vtu per stage, one .vtp of the
     spheres per stage (coupled runs), and results.pvd.
 
@@ -309,8 +311,10 @@ def export_cmd(results: str, output: str) -> None:
     """
     from geosim.results.export import export_vtk
 
-    for p in export_vtk(results, output):
-        click.echo(f"wrote {p}")
+    paths = export_vtk(results, output)
+    if not quiet:
+        for p in paths:
+            click.echo(f"wrote {p}")
 
 
 @main.command()

@@ -391,8 +391,12 @@ def void_trend_chart(ds, out: Path, diameter: float | None,
     return _save(fig, out / "void_trend.png", data)
 
 
-def plot_charts(ds, out_dir: str | Path, diameter: float | None = None) -> dict[str, Chart]:
-    """Write every chart that the results support; return them by name."""
+def plot_charts(ds, out_dir: str | Path, diameter: float | None = None,
+                say=None) -> dict[str, Chart]:
+    """Write every chart that the results support; return them by name.
+
+    ``say``, if given, is called with each file's path as soon as it is written.
+    """
     from geosim.results.export import PLOT_VARIABLES, require_variables
 
     require_variables(ds, PLOT_VARIABLES)  # before any picture: all of them or none
@@ -400,24 +404,35 @@ def plot_charts(ds, out_dir: str | Path, diameter: float | None = None) -> dict[
     out.mkdir(parents=True, exist_ok=True)
     if diameter is None:
         diameter = _scene(ds).get("tunnel", {}).get("diameter")
-    charts = {
-        "lining_forces": lining_forces_chart(ds, out),
-        "lining_polar": lining_polar_chart(ds, out),
-        "lining_axis": lining_axis_chart(ds, out),
-        "settlement": settlement_chart(ds, out, diameter),
-        "convergence": convergence_chart(ds, out),
-        "void_trend": void_trend_chart(ds, out, diameter),
+    makers = {
+        "lining_forces": lambda: lining_forces_chart(ds, out),
+        "lining_polar": lambda: lining_polar_chart(ds, out),
+        "lining_axis": lambda: lining_axis_chart(ds, out),
+        "settlement": lambda: settlement_chart(ds, out, diameter),
+        "convergence": lambda: convergence_chart(ds, out),
+        "void_trend": lambda: void_trend_chart(ds, out, diameter),
     }
-    return {k: c for k, c in charts.items() if c is not None}
+    charts = {}
+    for name, make in makers.items():
+        chart = make()
+        if chart is not None:
+            charts[name] = chart
+            if say is not None:
+                say(chart.path)
+    return charts
 
 
 def plot_results(ds, out_dir: str | Path, diameter: float | None = None,
-                 views: bool = True) -> list[Path]:
-    """Write the charts and (``views``) the 3-D picture of every stage; return the files."""
-    charts = plot_charts(ds, out_dir, diameter)
+                 views: bool = True, say=None) -> list[Path]:
+    """Write the charts and (``views``) the 3-D picture of every stage; return the files.
+
+    ``say``, if given, is called with each file's path as soon as it is written (the 3-D
+    views take a few seconds each).
+    """
+    charts = plot_charts(ds, out_dir, diameter, say=say)
     paths = [c.path for c in charts.values()]
     if views and "element_nodes" in ds:
         from geosim.plot.views import stage_views
 
-        paths += stage_views(ds, out_dir).paths
+        paths += stage_views(ds, out_dir, say=say).paths
     return paths

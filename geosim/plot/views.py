@@ -107,11 +107,12 @@ def _particle_values(ds) -> tuple[str, np.ndarray, float] | None:
 
 
 def stage_views(ds, out_dir: str | Path, window_size=(2200, 1100),
-                render: bool = True) -> StageViews:
+                render: bool = True, say=None) -> StageViews:
     """Write ``view_<k>_<stage>.png`` for every stage; return the files and colour ranges.
 
     With ``render=False`` nothing is drawn: the colour ranges and the values the pictures
-    would show are computed and returned (``paths`` stays empty).
+    would show are computed and returned (``paths`` stays empty). ``say``, if given, is
+    called with each picture's path as soon as it is written.
     """
     import pyvista as pv
 
@@ -249,6 +250,8 @@ def stage_views(ds, out_dir: str | Path, window_size=(2200, 1100),
             plotter.screenshot(str(tmp))
         plotter.close()
         res.paths.append(path)
+        if say is not None:
+            say(path)
     return res
 
 

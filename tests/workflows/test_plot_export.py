@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from click.testing import CliRunner
@@ -27,6 +29,17 @@ def test_plot_writes_nontrivial_pngs(results, tmp_path):
         img = np.asarray(Image.open(tmp_path / name).convert("L"), dtype=float)
         assert img.shape[0] > 300 and img.shape[1] > 300
         assert img.std() > 5  # not a blank canvas
+    # each picture is reported as it is written, the 3-D views included
+    written = [line.removeprefix("wrote ") for line in res.output.splitlines()]
+    assert sorted(Path(w).name for w in written) == sorted(p.name for p in tmp_path.glob("*.png"))
+
+
+def test_plot_and_export_quiet_print_nothing(results, tmp_path):
+    for cmd in ("plot", "export"):
+        res = CliRunner().invoke(main, [cmd, str(results), "-o", str(tmp_path / cmd), "-q"])
+        assert res.exit_code == 0, res.output
+        assert res.output == ""
+        assert any((tmp_path / cmd).iterdir())
 
 
 def test_export_opens_in_pyvista_with_the_fields(results, tmp_path):
