@@ -30,6 +30,12 @@ from geosim.packing.sample import WALL_STIFFNESS_FACTOR
 
 log = logging.getLogger(__name__)
 
+#: From this many spheres the relaxation reorders them in space (every tenth neighbour
+#: rebuild, the first included) and gives them back in their order: a tiling of many
+#: blocks is laid out block after block, and at 256,000 spheres the unsorted force pass
+#: ran 1.04-1.3x slower. Smaller tilings keep their order, and so their exact sums.
+SORT_FROM = 20_000
+
 
 @dataclass(frozen=True)
 class RelaxReport:
@@ -47,6 +53,12 @@ def max_overlap(position: np.ndarray, radius: np.ndarray, skin: float | None = N
     """Largest sphere–sphere overlap over the smaller radius, ``max (r_i + r_j − d)/min(r)``."""
     pk = Packing(position, radius, 0)
     state, nl = contact_network(pk, skin)
+    return _list_overlap(state, nl)
+
+
+def _list_overlap(state, nl) -> float:
+    """The largest overlap over the smaller radius among the pairs of a valid list ``nl``
+    (every touching pair is in it)."""
     i, j = nl.pair_i[: nl.n_pairs], nl.pair_j[: nl.n_pairs]
     d = np.linalg.norm(state.pos[j] - state.pos[i], axis=1)
     rel = (state.radius[i] + state.radius[j] - d) / np.minimum(state.radius[i],
@@ -112,7 +124,6 @@ def relax(packing: Packing, kn: float, ks_kn: float, friction: float, density: f
         sphere surfaces.
     """
     t0 = time.perf_counter()
-    before = max_overlap(packing.position, packing.radius)
     mats = make_materials([kn, WALL_STIFFNESS_FACTOR * kn], ks_kn, [friction, 0.0], density,
                           damping=damping)
     state = make_state(packing.position, packing.radius, mats, 0)
@@ -122,13 +133,18 @@ def relax(packing: Packing, kn: float, ks_kn: float, friction: float, density: f
     else:
         lo, hi = (np.asarray(a, float) for a in box)
     w = box_walls(lo, hi, material=1)
-    solver = DESolver(state, mats, w, gravity=(0.0, 0.0, 0.0), sort_every=0)
+    solver = DESolver(state, mats, w, gravity=(0.0, 0.0, 0.0),
+                      sort_every=10 if packing.n >= SORT_FROM else 0)
+    # the overlaps from the solver's own lists (valid at the start and at the end): two
+    # fewer neighbour searches of the whole tiling, 5 s each at 256,000 spheres
+    before = _list_overlap(state, solver.nl)
     rep = solver.run(max_steps, unbalanced_tol=unbalanced_tol, check_every=50)
+    solver.update_neighbours()
+    after = _list_overlap(state, solver.nl)
     state.vel[:] = 0.0
     state.angvel[:] = 0.0
     order = np.argsort(state.ids)
     out = Packing(state.pos[order], state.radius[order], packing.subzone, dict(packing.attrs))
-    after = max_overlap(out.position, out.radius)
     report = RelaxReport(rep.steps, time.perf_counter() - t0, rep.unbalanced, before, after)
     log.info("relax: %s", report)
     return out, report

@@ -175,3 +175,26 @@ def test_relaxation_keeps_overlaps_small_and_structure(sample):
     core = (lo + 0.5 * L, hi - 0.5 * L)
     assert abs(coordination(trimmed, region=core) - sample.coordination) \
         <= 0.05 * sample.coordination
+
+
+def test_relaxation_sorted_in_space_gives_the_same_packing_back(sample, monkeypatch):
+    """The spatial sort of large tilings is only an order of work: the same spheres in the
+    same order, the same positions to rounding, and the overlaps of the report are those
+    measured independently on the packing before and after."""
+    import importlib
+
+    relax_module = importlib.import_module("geosim.packing.relax")  # the package exports relax()
+    L = sample.edge
+    blo, bhi = block_box(L, np.zeros(3), np.array([4 * L, 2 * L, 2 * L]))
+    pk = flip_box(sample, blo, bhi)
+    args = (SPEC.kn, SPEC.ks_kn, SPEC.friction, SPEC.density)
+    plain, rep = relax(pk, *args, max_steps=100, box=(blo, bhi))
+    monkeypatch.setattr(relax_module, "SORT_FROM", 0)
+    sorted_, rep_sorted = relax(pk, *args, max_steps=100, box=(blo, bhi))
+    np.testing.assert_array_equal(sorted_.radius, plain.radius)
+    moved = np.linalg.norm(plain.position - pk.position, axis=1).max()
+    assert moved > 0.0
+    assert np.abs(sorted_.position - plain.position).max() < 1e-9 * L
+    assert rep.max_overlap_before == max_overlap(pk.position, pk.radius)
+    assert rep.max_overlap_after == max_overlap(plain.position, plain.radius)
+    assert rep_sorted.max_overlap_after == pytest.approx(rep.max_overlap_after, rel=1e-6)
