@@ -6,7 +6,7 @@ import math
 
 from numba import njit, prange
 
-from geosim.dem.law import linear_contact, pair_parameters
+from geosim.dem.law import linear_contact_values, pair_parameters
 
 
 @njit(cache=True)
@@ -52,11 +52,20 @@ def _pair_range(q0, q1, idx, use_idx, j_lo, j_hi, pos, vel, angvel, radius, mate
         a_j = r_j - 0.5 * delta
         k_n, k_s, tan_phi, k_r, eta_r = pair_parameters(r_i, material[i], r_j, material[j],
                                                         young, ratio, tanf, beta, eta)
-        fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact(
+        pr = p if with_rolling else 0
+        fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact_values(
             nx, ny, nz, delta, a_i, a_j,
             vel[j, 0] - vel[i, 0], vel[j, 1] - vel[i, 1], vel[j, 2] - vel[i, 2],
             angvel[i, 0], angvel[i, 1], angvel[i, 2], angvel[j, 0], angvel[j, 1], angvel[j, 2],
-            k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s, hist_r, p, with_rolling)
+            k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s[p, 0], hist_s[p, 1], hist_s[p, 2],
+            hist_r[pr, 0], hist_r[pr, 1], hist_r[pr, 2], with_rolling)
+        hist_s[p, 0] = fsx
+        hist_s[p, 1] = fsy
+        hist_s[p, 2] = fsz
+        if with_rolling and k_r > 0.0:
+            hist_r[p, 0] = mrx
+            hist_r[p, 1] = mry
+            hist_r[p, 2] = mrz
         fx = fsx - fn * nx
         fy = fsy - fn * ny
         fz = fsz - fn * nz
@@ -188,11 +197,20 @@ def wall_forces(pos, vel, angvel, radius, material, young, ratio, tanf, beta, et
         a_i = r - 0.5 * delta
         k_n, k_s, tan_phi, k_r, eta_r = pair_parameters(r, material[i], r, wall_mat[w], young,
                                                         ratio, tanf, beta, eta)
-        fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact(
+        pr = p if with_rolling else 0
+        fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact_values(
             nx, ny, nz, delta, a_i, 0.0,
             wall_vel[w, 0] - vel[i, 0], wall_vel[w, 1] - vel[i, 1], wall_vel[w, 2] - vel[i, 2],
             angvel[i, 0], angvel[i, 1], angvel[i, 2], 0.0, 0.0, 0.0,
-            k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s, hist_r, p, with_rolling)
+            k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s[p, 0], hist_s[p, 1], hist_s[p, 2],
+            hist_r[pr, 0], hist_r[pr, 1], hist_r[pr, 2], with_rolling)
+        hist_s[p, 0] = fsx
+        hist_s[p, 1] = fsy
+        hist_s[p, 2] = fsz
+        if with_rolling and k_r > 0.0:
+            hist_r[p, 0] = mrx
+            hist_r[p, 1] = mry
+            hist_r[p, 2] = mrz
         fx = fsx - fn * nx
         fy = fsy - fn * ny
         fz = fsz - fn * nz

@@ -54,11 +54,8 @@ def pair_parameters(r_i, mat_i, r_j, mat_j, young, stiffness_ratio, tan_friction
 
 
 @njit(cache=True, inline="always")
-def _rotate_into_plane(hist, p, nx, ny, nz):
-    """Project ``hist[p]`` onto the plane normal to n, keeping its length."""
-    hx = hist[p, 0]
-    hy = hist[p, 1]
-    hz = hist[p, 2]
+def _rotate_into_plane(hx, hy, hz, nx, ny, nz):
+    """Project ``(hx, hy, hz)`` onto the plane normal to n, keeping its length."""
     old2 = hx * hx + hy * hy + hz * hz
     if old2 == 0.0:
         return 0.0, 0.0, 0.0
@@ -71,6 +68,75 @@ def _rotate_into_plane(hist, p, nx, ny, nz):
         s = math.sqrt(old2 / new2)
         return hx * s, hy * s, hz * s
     return 0.0, 0.0, 0.0
+
+
+@njit(cache=True, inline="always")
+def linear_contact_values(nx, ny, nz, delta, a_i, a_j,
+                          dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
+                          k_n, k_s, tan_phi, k_r, eta_r, dt,
+                          hsx, hsy, hsz, hrx, hry, hrz, with_rolling):
+    """:func:`linear_contact` on history values instead of history rows.
+
+    ``hs*`` is the shear force and ``hr*`` the rolling moment on *i* of the step before;
+    the returned ``fs`` is the new shear history, and ``mr`` the new rolling history when
+    ``with_rolling and k_r > 0`` (otherwise the rolling history is left as it was and
+    ``mr`` is zero). The loops over contacts call this form: an array handed to an inlined
+    helper costs Numba a reference-count increment and decrement per call, atomic
+    operations on a counter that every thread shares (measured: 18 % of the one-thread
+    force loop at 50k spheres, more on two threads).
+
+    Returns
+    -------
+    fn, fsx, fsy, fsz, mrx, mry, mrz : float
+    """
+    # velocity of j relative to i at the contact point: dv - (a_i w_i + a_j w_j) x n
+    sx = a_i * wix + a_j * wjx
+    sy = a_i * wiy + a_j * wjy
+    sz = a_i * wiz + a_j * wjz
+    vx = dvx - (sy * nz - sz * ny)
+    vy = dvy - (sz * nx - sx * nz)
+    vz = dvz - (sx * ny - sy * nx)
+    vn = vx * nx + vy * ny + vz * nz
+    vx -= vn * nx
+    vy -= vn * ny
+    vz -= vn * nz
+    # shear force carried into the current contact plane, then twisted with the mean spin
+    fsx, fsy, fsz = _rotate_into_plane(hsx, hsy, hsz, nx, ny, nz)
+    th = 0.5 * dt * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz)
+    tx = ny * fsz - nz * fsy
+    ty = nz * fsx - nx * fsz
+    tz = nx * fsy - ny * fsx
+    fsx += th * tx + k_s * dt * vx
+    fsy += th * ty + k_s * dt * vy
+    fsz += th * tz + k_s * dt * vz
+    fn = k_n * delta
+    cap = tan_phi * fn
+    f2 = fsx * fsx + fsy * fsy + fsz * fsz
+    if f2 > cap * cap:
+        s = cap / math.sqrt(f2)
+        fsx *= s
+        fsy *= s
+        fsz *= s
+    mrx = 0.0
+    mry = 0.0
+    mrz = 0.0
+    if with_rolling and k_r > 0.0:
+        mrx, mry, mrz = _rotate_into_plane(hrx, hry, hrz, nx, ny, nz)
+        rx = wix - wjx
+        ry = wiy - wjy
+        rz = wiz - wjz
+        rn = rx * nx + ry * ny + rz * nz
+        mrx -= k_r * dt * (rx - rn * nx)
+        mry -= k_r * dt * (ry - rn * ny)
+        mrz -= k_r * dt * (rz - rn * nz)
+        mcap = eta_r * fn
+        m2 = mrx * mrx + mry * mry + mrz * mrz
+        if m2 > mcap * mcap:
+            s = mcap / math.sqrt(m2)
+            mrx *= s
+            mry *= s
+            mrz *= s
+    return fn, fsx, fsy, fsz, mrx, mry, mrz
 
 
 @njit(cache=True, inline="always")
@@ -109,56 +175,17 @@ def linear_contact(nx, ny, nz, delta, a_i, a_j,
     fn, fsx, fsy, fsz, mrx, mry, mrz : float
         Normal force magnitude ``K_n·δ`` (eq. 4a), shear force and rolling moment on *i*.
     """
-    # velocity of j relative to i at the contact point: dv - (a_i w_i + a_j w_j) x n
-    sx = a_i * wix + a_j * wjx
-    sy = a_i * wiy + a_j * wjy
-    sz = a_i * wiz + a_j * wjz
-    vx = dvx - (sy * nz - sz * ny)
-    vy = dvy - (sz * nx - sx * nz)
-    vz = dvz - (sx * ny - sy * nx)
-    vn = vx * nx + vy * ny + vz * nz
-    vx -= vn * nx
-    vy -= vn * ny
-    vz -= vn * nz
-    # shear force carried into the current contact plane, then twisted with the mean spin
-    fsx, fsy, fsz = _rotate_into_plane(hist_s, p, nx, ny, nz)
-    th = 0.5 * dt * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz)
-    tx = ny * fsz - nz * fsy
-    ty = nz * fsx - nx * fsz
-    tz = nx * fsy - ny * fsx
-    fsx += th * tx + k_s * dt * vx
-    fsy += th * ty + k_s * dt * vy
-    fsz += th * tz + k_s * dt * vz
-    fn = k_n * delta
-    cap = tan_phi * fn
-    f2 = fsx * fsx + fsy * fsy + fsz * fsz
-    if f2 > cap * cap:
-        s = cap / math.sqrt(f2)
-        fsx *= s
-        fsy *= s
-        fsz *= s
+    hrx = hist_r[p, 0] if with_rolling else 0.0
+    hry = hist_r[p, 1] if with_rolling else 0.0
+    hrz = hist_r[p, 2] if with_rolling else 0.0
+    fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact_values(
+        nx, ny, nz, delta, a_i, a_j, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
+        k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s[p, 0], hist_s[p, 1], hist_s[p, 2],
+        hrx, hry, hrz, with_rolling)
     hist_s[p, 0] = fsx
     hist_s[p, 1] = fsy
     hist_s[p, 2] = fsz
-    mrx = 0.0
-    mry = 0.0
-    mrz = 0.0
     if with_rolling and k_r > 0.0:
-        mrx, mry, mrz = _rotate_into_plane(hist_r, p, nx, ny, nz)
-        rx = wix - wjx
-        ry = wiy - wjy
-        rz = wiz - wjz
-        rn = rx * nx + ry * ny + rz * nz
-        mrx -= k_r * dt * (rx - rn * nx)
-        mry -= k_r * dt * (ry - rn * ny)
-        mrz -= k_r * dt * (rz - rn * nz)
-        mcap = eta_r * fn
-        m2 = mrx * mrx + mry * mry + mrz * mrz
-        if m2 > mcap * mcap:
-            s = mcap / math.sqrt(m2)
-            mrx *= s
-            mry *= s
-            mrz *= s
         hist_r[p, 0] = mrx
         hist_r[p, 1] = mry
         hist_r[p, 2] = mrz

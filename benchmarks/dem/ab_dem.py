@@ -1,0 +1,168 @@
+"""Same-run A/B timing of two geosim source trees on the settled packing of ``geosim bench dem``.
+
+    python benchmarks/dem/ab_dem.py --base /tmp/dem_base --new . --sizes 50000 --threads 2
+
+Each tree runs in a worker process of its own (``PYTHONPATH`` = the tree, the given thread
+count); both load the same scene and step in lock step, window by window, the parent
+letting only one of them run at a time and alternating which goes first (A B B A ...).
+On a machine shared with other jobs the load changes from second to second, so each
+window pair is timed within the same few seconds, and the figures reported are the ratio
+of the best windows and the median ratio of the pairs. After the last window the end
+states are compared (largest position difference; 0 means bitwise-identical trajectories).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _worker(scene_path: str, rolling: bool) -> None:
+    import numba
+
+    import geosim
+    import geosim.dem as dem
+    from geosim.bench.dem import ROLLING, DemParams, geosim_materials
+
+    d = np.load(scene_path)
+    p = DemParams(young=float(d["young"]), stiffness_ratio=float(d["stiffness_ratio"]),
+                  friction_deg=float(d["friction_deg"]), density=float(d["density"]),
+                  damping=float(d["damping"]))
+    mats = geosim_materials(p, rolling)
+    st = dem.make_state(d["pos"], d["radius"], mats)
+    st.vel[:] = d["vel"]
+    dt = float(d["dt"]) * (ROLLING["dt_factor"] if rolling else 1.0)
+    walls = dem.box_walls([0, 0, 0], [float(d["side_x"]), float(d["side_y"]),
+                                      float(d["height"])], top=False)
+    threads = numba.get_num_threads()
+    sol = dem.DESolver(st, mats, walls, dt=dt, gravity=tuple(d["gravity"]),
+                       skin=float(d["skin"]), parallel=threads > 1)
+    print(json.dumps(dict(ready=True, file=geosim.__file__, threads=threads)), flush=True)
+    for line in sys.stdin:
+        cmd = line.split()
+        if cmd[0] == "step":
+            b0 = sol.nl.n_builds
+            t0 = time.perf_counter()
+            sol.step(int(cmd[1]))
+            t = time.perf_counter() - t0
+            print(json.dumps(dict(t=t, rebuilds=sol.nl.n_builds - b0)), flush=True)
+        elif cmd[0] == "dump":
+            order = np.argsort(st.ids)
+            np.savez(cmd[1], pos=st.pos[order], vel=st.vel[order], angvel=st.angvel[order])
+            print(json.dumps(dict(done=True)), flush=True)
+        else:
+            break
+
+
+class Worker:
+    def __init__(self, tree: str, threads: int, scene: str, rolling: bool):
+        env = dict(os.environ)
+        env["PYTHONPATH"] = str(Path(tree).resolve())
+        for k in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+            env[k] = str(threads)
+        cmd = [sys.executable, __file__, "--worker", scene] + (["--rolling"] if rolling else [])
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     text=True, env=env, cwd=tempfile.gettempdir())
+        self.info = self._read()
+
+    def _read(self) -> dict:
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError("worker died")
+        return json.loads(line)
+
+    def ask(self, cmd: str) -> dict:
+        self.proc.stdin.write(cmd + "\n")
+        self.proc.stdin.flush()
+        return self._read()
+
+    def close(self) -> None:
+        self.proc.stdin.write("quit\n")
+        self.proc.stdin.flush()
+        self.proc.wait()
+
+
+def ab(base: str, new: str, n_target: int, threads: int, windows: int, steps: int, warm: int,
+       rolling: bool = False, say=print) -> dict:
+    from geosim.bench.dem import DemParams, mirror_tile, save_scene, settle, tile_counts
+
+    p = DemParams()
+    settled = settle(5000, 20_000, p)
+    scene = mirror_tile(settled, tile_counts(n_target, 5000))
+    n = len(scene["radius"])
+    with tempfile.TemporaryDirectory() as tmp:
+        sp = str(Path(tmp) / "scene.npz")
+        save_scene(sp, scene, p)
+        a = Worker(base, threads, sp, rolling)
+        b = Worker(new, threads, sp, rolling)
+        say(f"A = {a.info['file']}  B = {b.info['file']}  threads {threads}, n = {n}")
+        a.ask(f"step {warm}")
+        b.ask(f"step {warm}")
+        ta, tb, ra, rb, loads = [], [], [], [], []
+        for w in range(windows):
+            loads.append(os.getloadavg()[0])
+            order = (a, b) if w % 2 == 0 else (b, a)
+            res = {id(x): x.ask(f"step {steps}") for x in order}
+            ta.append(res[id(a)]["t"])
+            tb.append(res[id(b)]["t"])
+            ra.append(res[id(a)]["rebuilds"])
+            rb.append(res[id(b)]["rebuilds"])
+            say(f"  window {w}: A {ta[-1] * 1e3 / steps:7.2f} ms/step ({ra[-1]} rebuilds)"
+                f"  B {tb[-1] * 1e3 / steps:7.2f} ms/step ({rb[-1]} rebuilds)"
+                f"  A/B {ta[-1] / tb[-1]:.3f}  load {loads[-1]:.2f}")
+        a.ask(f"dump {tmp}/a.npz")
+        b.ask(f"dump {tmp}/b.npz")
+        ea, eb = np.load(f"{tmp}/a.npz"), np.load(f"{tmp}/b.npz")
+        dpos = float(np.max(np.abs(ea["pos"] - eb["pos"])))
+        a.close()
+        b.close()
+    ratios = np.array(ta) / np.array(tb)
+    out = dict(n=n, threads=threads, steps=steps, windows=windows, rolling=rolling,
+               best_a_ms=min(ta) * 1e3 / steps, best_b_ms=min(tb) * 1e3 / steps,
+               best_ratio=min(ta) / min(tb), median_pair_ratio=float(np.median(ratios)),
+               mps_a=n * steps / min(ta) / 1e6, mps_b=n * steps / min(tb) / 1e6,
+               rebuilds_a=sum(ra), rebuilds_b=sum(rb), max_pos_diff=dpos,
+               load_min=min(loads), load_max=max(loads))
+    say(f"n={n} threads={threads}: best A {out['best_a_ms']:.2f} ms/step "
+        f"({out['mps_a']:.2f} M/s), best B {out['best_b_ms']:.2f} ms/step "
+        f"({out['mps_b']:.2f} M/s); speed-up B over A: best {out['best_ratio']:.3f}, "
+        f"median of pairs {out['median_pair_ratio']:.3f}; max |dpos| {dpos:.3e} m; "
+        f"load {out['load_min']:.2f}-{out['load_max']:.2f}")
+    return out
+
+
+def main() -> None:
+    if len(sys.argv) > 1 and sys.argv[1] == "--worker":
+        _worker(sys.argv[2], "--rolling" in sys.argv)
+        return
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--base", required=True, help="tree holding the baseline geosim/")
+    ap.add_argument("--new", default=".", help="tree holding the new geosim/")
+    ap.add_argument("--sizes", default="50000")
+    ap.add_argument("--threads", default="2")
+    ap.add_argument("--windows", type=int, default=8)
+    ap.add_argument("--steps", type=int, default=0, help="steps per window (0: 2e6/n)")
+    ap.add_argument("--warm", type=int, default=50)
+    ap.add_argument("--rolling", action="store_true")
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args()
+    outs = []
+    for n in [int(s) for s in args.sizes.split(",")]:
+        for th in [int(t) for t in args.threads.split(",")]:
+            steps = args.steps or max(10, int(2e6 / n))
+            outs.append(ab(args.base, args.new, n, th, args.windows, steps, args.warm,
+                           args.rolling))
+    if args.json:
+        Path(args.json).write_text(json.dumps(outs, indent=1))
+
+
+if __name__ == "__main__":
+    main()
