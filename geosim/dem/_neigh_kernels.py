@@ -81,8 +81,9 @@ def bin_spheres(pos, active, lo, inv_h, dims, axes, out_cell, out_cell_start, ou
 
 @njit(cache=True, inline="always")
 def _visit(i, pos, radius, lo, inv_h, dims, axes, cell_start, sorted_idx, skin, out_j, start,
-           fill):
-    """Scan the cells around owner i; count (fill=False) or write (fill=True) candidates."""
+           limit):
+    """Scan the cells around owner i; count its candidates and write those that fit below
+    ``limit`` to ``out_j[start:]``. Returns the full count."""
     a0, a1, a2 = axes[0], axes[1], axes[2]
     d1, d2 = dims[a1], dims[a2]
     r_i = radius[i]
@@ -105,47 +106,59 @@ def _visit(i, pos, radius, lo, inv_h, dims, axes, cell_start, sorted_idx, skin, 
                 dz = pos[j, 2] - zi
                 cut = r_i + r_j + skin
                 if dx * dx + dy * dy + dz * dz < cut * cut:
-                    if fill:
+                    if start + k < limit:
                         out_j[start + k] = j
                     k += 1
     return k
 
 
 @njit(cache=True, parallel=True)
-def count_pairs(pos, radius, active, lo, inv_h, dims, axes, cell_start, sorted_idx, skin,
-                out_count):
-    """Number of candidate partners of each owner (``d < r_i + r_j + skin``)."""
+def search_pairs(pos, radius, active, lo, inv_h, dims, axes, cell_start, sorted_idx, skin,
+                 n_sb, buf_start, out_count, out_buf, out_used):
+    """One cell search for all owners: counts, and candidates into per-block buffers.
+
+    Owners are split into ``n_sb`` blocks of consecutive indices; block b writes the
+    candidates (``d < r_i + r_j + skin``) of its owners one after another into
+    ``out_buf[buf_start[b]:buf_start[b+1]]`` as far as they fit, and their total into
+    ``out_used[b]``. ``out_count`` (n,) is exact even when a block overflows; the caller
+    then sizes the blocks from ``out_used`` and searches again.
+    """
     n = pos.shape[0]
-    dummy = np.empty(0, dtype=np.int32)
-    for i in prange(n):
-        if active[i]:
-            out_count[i] = _visit(i, pos, radius, lo, inv_h, dims, axes, cell_start,
-                                  sorted_idx, skin, dummy, 0, False)
-        else:
-            out_count[i] = 0
+    for b in prange(n_sb):
+        w = buf_start[b]
+        end = buf_start[b + 1]
+        for i in range(b * n // n_sb, (b + 1) * n // n_sb):
+            k = 0
+            if active[i]:
+                k = _visit(i, pos, radius, lo, inv_h, dims, axes, cell_start, sorted_idx,
+                           skin, out_buf, w, end)
+            out_count[i] = k
+            w += k
+        out_used[b] = w - buf_start[b]
 
 
 @njit(cache=True, parallel=True)
-def fill_pairs(pos, radius, active, lo, inv_h, dims, axes, cell_start, sorted_idx, skin,
-               seg_start, out_i, out_j):
-    """Write the candidates of each owner into its segment, sorted by partner index."""
-    n = pos.shape[0]
-    for i in prange(n):
-        s0 = seg_start[i]
-        s1 = seg_start[i + 1]
-        if s1 == s0:
-            continue
-        _visit(i, pos, radius, lo, inv_h, dims, axes, cell_start, sorted_idx, skin, out_j,
-               s0, True)
-        for a in range(s0 + 1, s1):  # insertion sort: segments are short
-            v = out_j[a]
-            b = a - 1
-            while b >= s0 and out_j[b] > v:
-                out_j[b + 1] = out_j[b]
-                b -= 1
-            out_j[b + 1] = v
-        for a in range(s0, s1):
-            out_i[a] = i
+def compact_pairs(n_sb, buf_start, buf, seg_start, out_i, out_j):
+    """Copy the block buffers of :func:`search_pairs` into the owner segments
+    ``[seg_start[i], seg_start[i+1])``, partners sorted by index."""
+    n = seg_start.shape[0] - 1
+    for b in prange(n_sb):
+        i0 = b * n // n_sb
+        i1 = (b + 1) * n // n_sb
+        s0 = seg_start[i0]
+        src = buf_start[b]
+        for a in range(seg_start[i1] - s0):
+            out_j[s0 + a] = buf[src + a]
+        for i in range(i0, i1):
+            for a in range(seg_start[i] + 1, seg_start[i + 1]):  # insertion sort: short
+                v = out_j[a]
+                c = a - 1
+                while c >= seg_start[i] and out_j[c] > v:
+                    out_j[c + 1] = out_j[c]
+                    c -= 1
+                out_j[c + 1] = v
+            for a in range(seg_start[i], seg_start[i + 1]):
+                out_i[a] = i
 
 
 @njit(cache=True, inline="always")

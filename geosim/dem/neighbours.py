@@ -80,6 +80,7 @@ class NeighbourList:
         self.last_perm: np.ndarray | None = None
         self.n_sorts = 0  # bumps whenever the spheres were reordered (remap external data)
         self._block = np.zeros(N_BLOCKS)
+        self._pairs_per_sphere = 8.0  # first guess for the search buffers
         self._dirty = True
 
     # ------------------------------------------------------------------ criteria
@@ -147,16 +148,9 @@ class NeighbourList:
             self.n_sorts += 1
             K.bin_spheres(state.pos, state.active, lo, 1.0 / h, dims, axes, cell,
                           cell_start, order)
-        count = np.empty(n, np.int64)
-        K.count_pairs(state.pos, state.radius, state.active, lo, 1.0 / h, dims, axes,
-                      cell_start, order, self.skin, count)
-        seg_start = np.zeros(n + 1, np.int64)
-        np.cumsum(count, out=seg_start[1:])
+        seg_start, pair_i, pair_j = self._search(state, lo, 1.0 / h, dims, axes, cell_start,
+                                                 order)
         n_pairs = int(seg_start[-1])
-        pair_i = np.empty(n_pairs, np.int32)
-        pair_j = np.empty(n_pairs, np.int32)
-        K.fill_pairs(state.pos, state.radius, state.active, lo, 1.0 / h, dims, axes,
-                     cell_start, order, self.skin, seg_start, pair_i, pair_j)
         hist_s = np.zeros((n_pairs, 3))
         hist_r = np.zeros((n_pairs if self.with_rolling else 1, 3))
         if self.n_pairs and self.seg_start.shape[0] == n + 1:
@@ -170,6 +164,34 @@ class NeighbourList:
         self.wall_ref = walls.point.copy() if walls is not None else np.zeros((0, 3))
         self.n_builds += 1
         self._dirty = False
+
+    def _search(self, state: DEState, lo, inv_h, dims, axes, cell_start, order):
+        """Candidate pairs by one cell search into per-block buffers sized from the last
+        build (a second search only when a block overflows, or at the first build):
+        ``seg_start``, ``pair_i``, ``pair_j``."""
+        n = state.n
+        n_sb = max(1, min(256, n // 128))
+        bounds = (np.arange(n_sb + 1, dtype=np.int64) * n) // n_sb
+        cap = np.ceil(1.25 * self._pairs_per_sphere * np.diff(bounds)).astype(np.int64) + 32
+        count = np.empty(n, np.int64)
+        used = np.empty(n_sb, np.int64)
+        for _ in range(2):
+            buf_start = np.zeros(n_sb + 1, np.int64)
+            np.cumsum(cap, out=buf_start[1:])
+            buf = np.empty(int(buf_start[-1]), np.int32)
+            K.search_pairs(state.pos, state.radius, state.active, lo, inv_h, dims, axes,
+                           cell_start, order, self.skin, n_sb, buf_start, count, buf, used)
+            if np.all(used <= cap):
+                break
+            cap = used.copy()
+        seg_start = np.zeros(n + 1, np.int64)
+        np.cumsum(count, out=seg_start[1:])
+        n_pairs = int(seg_start[-1])
+        pair_i = np.empty(n_pairs, np.int32)
+        pair_j = np.empty(n_pairs, np.int32)
+        K.compact_pairs(n_sb, buf_start, buf, seg_start, pair_i, pair_j)
+        self._pairs_per_sphere = max(1.0, n_pairs / max(1, state.n_active))
+        return seg_start, pair_i, pair_j
 
     def _build_walls(self, state: DEState, walls: Walls | None, perm: np.ndarray) -> None:
         if walls is None or walls.n == 0:
