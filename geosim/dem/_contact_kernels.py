@@ -165,17 +165,20 @@ def sphere_forces_serial(pos, vel, angvel, radius, material, young, ratio, tanf,
 
 
 @njit(cache=True)
-def wall_forces(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
-                wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, n_wc,
-                hist_s, hist_r, with_rolling, dt, out_force, out_torque, out_wall_force):
-    """Add sphere–plane contact forces; the plane acts as a sphere of the same radius.
+def wall_range(p0, p1, skip, use_skip, pos, vel, angvel, radius, material, young, ratio, tanf,
+               beta, eta, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
+               hist_s, hist_r, with_rolling, dt, out_force, out_torque, out_fc):
+    """Sphere–plane contacts ``p0 ≤ p < p1``; the plane acts as a sphere of the same radius.
 
     The normal from the sphere (*i*) to the wall (*j*) is ``-wall_normal``; the overlap is
-    ``δ = r − (x − p)·n_w``. ``out_wall_force`` (n_w, 3) receives the force on each wall.
+    ``δ = r − (x − p)·n_w``. Adds into the sphere's ``out_force``/``out_torque`` and writes
+    the force on the sphere to ``out_fc[p]`` (float64 (n_wc, 3); zero out of contact).
+    With ``use_skip``, contacts of spheres with ``skip[i]`` are left out.
     """
-    out_wall_force[:, :] = 0.0
-    for p in range(n_wc):
+    for p in range(p0, p1):
         i = wall_sphere[p]
+        if use_skip and skip[i]:
+            continue
         w = wall_id[p]
         r = radius[i]
         dist = ((pos[i, 0] - wall_point[w, 0]) * wall_normal[w, 0]
@@ -190,6 +193,9 @@ def wall_forces(pos, vel, angvel, radius, material, young, ratio, tanf, beta, et
                 hist_r[p, 0] = 0.0
                 hist_r[p, 1] = 0.0
                 hist_r[p, 2] = 0.0
+            out_fc[p, 0] = 0.0
+            out_fc[p, 1] = 0.0
+            out_fc[p, 2] = 0.0
             continue
         nx = -wall_normal[w, 0]
         ny = -wall_normal[w, 1]
@@ -217,9 +223,32 @@ def wall_forces(pos, vel, angvel, radius, material, young, ratio, tanf, beta, et
         out_force[i, 0] += fx
         out_force[i, 1] += fy
         out_force[i, 2] += fz
-        out_wall_force[w, 0] -= fx
-        out_wall_force[w, 1] -= fy
-        out_wall_force[w, 2] -= fz
+        out_fc[p, 0] = fx
+        out_fc[p, 1] = fy
+        out_fc[p, 2] = fz
         out_torque[i, 0] += a_i * (ny * fsz - nz * fsy) + mrx
         out_torque[i, 1] += a_i * (nz * fsx - nx * fsz) + mry
         out_torque[i, 2] += a_i * (nx * fsy - ny * fsx) + mrz
+
+
+@njit(cache=True)
+def sum_wall_forces(wall_id, n_wc, fc, out_wall_force):
+    """``out_wall_force[w] = −Σ fc[p]`` over the contacts of wall w, in contact order."""
+    out_wall_force[:, :] = 0.0
+    for p in range(n_wc):
+        w = wall_id[p]
+        out_wall_force[w, 0] -= fc[p, 0]
+        out_wall_force[w, 1] -= fc[p, 1]
+        out_wall_force[w, 2] -= fc[p, 2]
+
+
+@njit(cache=True)
+def wall_forces(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
+                wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, n_wc,
+                hist_s, hist_r, with_rolling, dt, out_force, out_torque, fc, out_wall_force):
+    """Add every sphere–plane contact force (:func:`wall_range`); ``out_wall_force``
+    (n_w, 3) receives the force on each wall; ``fc`` (n_wc, 3) is scratch."""
+    wall_range(0, n_wc, wall_sphere, False, pos, vel, angvel, radius, material, young, ratio,
+               tanf, beta, eta, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere,
+               wall_id, hist_s, hist_r, with_rolling, dt, out_force, out_torque, fc)
+    sum_wall_forces(wall_id, n_wc, fc, out_wall_force)

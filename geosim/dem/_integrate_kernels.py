@@ -7,7 +7,6 @@ import math
 
 from numba import njit, prange
 
-from geosim.dem._neigh_kernels import _max_disp_block
 from geosim.dem.law import pair_parameters
 
 #: status bits returned by :func:`leapfrog`
@@ -27,12 +26,14 @@ def _damped(a, v, dt, lam):
 
 
 @njit(cache=True, inline="always")
-def _leapfrog_block(b, pos, vel, angvel, force, torque, mass, inertia, material, active,
-                    damping, gx, gy, gz, dt, n_blocks, out_block):
-    n = pos.shape[0]
+def leapfrog_range(i0, i1, skip, use_skip, pos, vel, angvel, force, torque, mass, inertia,
+                   material, active, damping, gx, gy, gz, dt):
+    """The step of :func:`leapfrog_parallel` for the active spheres ``i0 ≤ i < i1`` (with
+    ``use_skip``, not those with ``skip[i]``); returns 1 if an updated position is not
+    finite, else 0."""
     bad = 0
-    for i in range(b * n // n_blocks, (b + 1) * n // n_blocks):
-        if not active[i]:
+    for i in range(i0, i1):
+        if not active[i] or (use_skip and skip[i]):
             continue
         lam = damping[material[i]]
         im = 1.0 / mass[i]
@@ -53,7 +54,16 @@ def _leapfrog_block(b, pos, vel, angvel, force, torque, mass, inertia, material,
         if not (math.isfinite(pos[i, 0]) and math.isfinite(pos[i, 1])
                 and math.isfinite(pos[i, 2])):
             bad = 1
-    out_block[b] = bad
+    return bad
+
+
+@njit(cache=True, inline="always")
+def _leapfrog_block(b, pos, vel, angvel, force, torque, mass, inertia, material, active,
+                    damping, gx, gy, gz, dt, n_blocks, out_block):
+    n = pos.shape[0]
+    out_block[b] = leapfrog_range(b * n // n_blocks, (b + 1) * n // n_blocks, active, False,
+                                  pos, vel, angvel, force, torque, mass, inertia, material,
+                                  active, damping, gx, gy, gz, dt)
 
 
 @njit(cache=True, inline="always")
@@ -102,30 +112,6 @@ def leapfrog_serial(pos, vel, angvel, force, torque, mass, inertia, material, ac
     for b in range(n_blocks):
         _leapfrog_block(b, pos, vel, angvel, force, torque, mass, inertia, material, active,
                         damping, gx, gy, gz, dt, n_blocks, out_block)
-    return _status(out_block, n_blocks)
-
-
-@njit(cache=True, parallel=True)
-def leapfrog_track_parallel(pos, vel, angvel, force, torque, mass, inertia, material, active,
-                            damping, gx, gy, gz, dt, n_blocks, out_block, pos_ref, out_disp):
-    """:func:`leapfrog_parallel`, and per block the largest ``|x − x_ref|²`` of the updated
-    positions in ``out_disp`` (float64 (n_blocks,)): the next step's Verlet check, taken
-    while the block is in cache instead of in a pass and a parallel region of its own."""
-    for b in prange(n_blocks):
-        _leapfrog_block(b, pos, vel, angvel, force, torque, mass, inertia, material, active,
-                        damping, gx, gy, gz, dt, n_blocks, out_block)
-        out_disp[b] = _max_disp_block(b, pos, pos_ref, active, n_blocks)
-    return _status(out_block, n_blocks)
-
-
-@njit(cache=True)
-def leapfrog_track_serial(pos, vel, angvel, force, torque, mass, inertia, material, active,
-                          damping, gx, gy, gz, dt, n_blocks, out_block, pos_ref, out_disp):
-    """Single-thread twin of :func:`leapfrog_track_parallel`."""
-    for b in range(n_blocks):
-        _leapfrog_block(b, pos, vel, angvel, force, torque, mass, inertia, material, active,
-                        damping, gx, gy, gz, dt, n_blocks, out_block)
-        out_disp[b] = _max_disp_block(b, pos, pos_ref, active, n_blocks)
     return _status(out_block, n_blocks)
 
 

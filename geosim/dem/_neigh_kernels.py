@@ -261,9 +261,17 @@ def transfer_wall_history(sphere, wall, n_wc, perm, old_sphere, old_wall, n_old,
 @njit(cache=True, inline="always")
 def _max_disp_block(b, pos, pos_ref, active, n_blocks):
     n = pos.shape[0]
+    return max_disp_range(b * n // n_blocks, (b + 1) * n // n_blocks, active, False, pos,
+                          pos_ref, active)
+
+
+@njit(cache=True, inline="always")
+def max_disp_range(i0, i1, skip, use_skip, pos, pos_ref, active):
+    """``max |x − x_ref|²`` over the active spheres ``i0 ≤ i < i1`` (with ``use_skip``, not
+    those with ``skip[i]``); NaN propagates."""
     m = 0.0
-    for i in range(b * n // n_blocks, (b + 1) * n // n_blocks):
-        if active[i]:
+    for i in range(i0, i1):
+        if active[i] and not (use_skip and skip[i]):
             dx = pos[i, 0] - pos_ref[i, 0]
             dy = pos[i, 1] - pos_ref[i, 1]
             dz = pos[i, 2] - pos_ref[i, 2]

@@ -39,4 +39,4 @@ def add_wall_forces(state: DEState, materials: Materials, nl: NeighbourList, wal
                   m.rolling_plastic, walls.point, walls.normal, walls.velocity,
                   walls.material, nl.wall_sphere, nl.wall_id, nl.n_wc, nl.wall_hist_s,
                   nl.wall_hist_r, nl.with_rolling, float(dt), state.force, state.torque,
-                  walls.out_force)
+                  nl.wall_fc, walls.out_force)

@@ -49,8 +49,19 @@ class NeighbourList:
     seg_start : int64 (n + 1,)
     hist_s, hist_r : float64 (n_pairs, 3)
         Shear force and rolling moment on the owner.
-    wall_sphere, wall_id : int32 (n_wc,); wall_hist_s, wall_hist_r : float64 (n_wc, 3)
+    wall_sphere, wall_id : int32 (n_wc,), sorted by sphere
+    wall_hist_s, wall_hist_r : float64 (n_wc, 3)
     n_chunks : int; leftover : int64 (n_left,)
+    chunk_sphere_start, chunk_wall_start : int64 (n_chunks + 1,)
+        Spheres ``[chunk_sphere_start[c], chunk_sphere_start[c+1])`` form chunk c; their
+        wall contacts are ``[chunk_wall_start[c], chunk_wall_start[c+1])``.
+    late : bool (n,); late_idx : int64 (n_late,); late_wall_lo, late_wall_hi : int64 (n_late,)
+        Spheres of leftover pairs (the fused loop integrates them after those pairs), and
+        the wall contacts ``[late_wall_lo[q], late_wall_hi[q])`` of each.
+    wall_fc : float64 (n_wc, 3); chunk_disp : float64 (n_chunks + 1,);
+    chunk_bad : int64 (n_chunks + 1,)
+        Scratch of the force loops: each wall contact's force on its sphere; each chunk's
+        (and the late spheres') largest displacement² since the build and non-finite flag.
     n_builds : int
     """
 
@@ -72,9 +83,7 @@ class NeighbourList:
         self.wall_id = np.zeros(0, np.int32)
         self.wall_hist_s = np.zeros((0, 3))
         self.wall_hist_r = np.zeros((1, 3))
-        self.n_chunks = 1
-        self.leftover = np.zeros(0, np.int64)
-        self.chunk_pair_start = np.zeros(2, np.int64)
+        self._no_chunks(0)
         self.pos_ref = np.zeros((0, 3))
         self.wall_ref = np.zeros((0, 3))
         self.last_perm: np.ndarray | None = None
@@ -160,6 +169,7 @@ class NeighbourList:
         self.pair_i, self.pair_j, self.seg_start = pair_i, pair_j, seg_start
         self.hist_s, self.hist_r, self.n_pairs = hist_s, hist_r, n_pairs
         self._chunk(n)
+        self._fused_layout(n)
         self.pos_ref = state.pos.copy()
         self.wall_ref = walls.point.copy() if walls is not None else np.zeros((0, 3))
         self.n_builds += 1
@@ -196,6 +206,9 @@ class NeighbourList:
     def _build_walls(self, state: DEState, walls: Walls | None, perm: np.ndarray) -> None:
         if walls is None or walls.n == 0:
             self.n_wc = 0
+            self.wall_sphere = np.zeros(0, np.int32)
+            self.wall_id = np.zeros(0, np.int32)
+            self.wall_fc = np.zeros((0, 3))
             return
         cap = max(16, self.wall_sphere.shape[0])
         while True:
@@ -214,6 +227,7 @@ class NeighbourList:
                                     self.with_rolling)
         self.wall_sphere, self.wall_id = ws[:k].copy(), wi[:k].copy()
         self.wall_hist_s, self.wall_hist_r, self.n_wc = hs, hr, k
+        self.wall_fc = np.zeros((k, 3))
 
     def _chunk(self, n: int) -> None:
         if self.n_pairs == 0:
@@ -233,6 +247,36 @@ class NeighbourList:
         starts = (np.arange(n_ch + 1, dtype=np.int64) * n) // n_ch
         self.chunk_pair_start = self.seg_start[starts].copy()
 
+    def _fused_layout(self, n: int) -> None:
+        """Sphere and wall-contact range of each chunk, and the spheres of leftover pairs,
+        for the fused loop (``_loop_kernels``)."""
+        n_ch = self.n_chunks
+        self.chunk_sphere_start = (np.arange(n_ch + 1, dtype=np.int64) * n) // n_ch
+        ws = self.wall_sphere[: self.n_wc]
+        self.chunk_wall_start = np.searchsorted(ws, self.chunk_sphere_start).astype(np.int64)
+        self.late = np.zeros(n, np.bool_)
+        self.late[self.pair_i[self.leftover]] = True
+        self.late[self.pair_j[self.leftover]] = True
+        self.late_idx = np.flatnonzero(self.late).astype(np.int64)
+        self.late_wall_lo = np.searchsorted(ws, self.late_idx, "left").astype(np.int64)
+        self.late_wall_hi = np.searchsorted(ws, self.late_idx, "right").astype(np.int64)
+        self.chunk_disp = np.zeros(n_ch + 1)
+        self.chunk_bad = np.zeros(n_ch + 1, np.int64)
+
+    def _no_chunks(self, n: int) -> None:
+        self.n_chunks = 1
+        self.leftover = np.zeros(0, np.int64)
+        self.chunk_pair_start = np.zeros(2, np.int64)
+        self.chunk_sphere_start = np.array([0, n], np.int64)
+        self.chunk_wall_start = np.zeros(2, np.int64)
+        self.late = np.zeros(n, np.bool_)
+        self.late_idx = np.zeros(0, np.int64)
+        self.late_wall_lo = np.zeros(0, np.int64)
+        self.late_wall_hi = np.zeros(0, np.int64)
+        self.wall_fc = np.zeros((0, 3))
+        self.chunk_disp = np.zeros(2)
+        self.chunk_bad = np.zeros(2, np.int64)
+
     def _set_empty(self, state: DEState, walls: Walls | None) -> None:
         n = state.n
         self.pair_i = np.zeros(0, np.int32)
@@ -242,9 +286,9 @@ class NeighbourList:
         self.hist_r = np.zeros((1, 3))
         self.n_pairs = 0
         self.n_wc = 0
-        self.n_chunks = 1
-        self.leftover = np.zeros(0, np.int64)
-        self.chunk_pair_start = np.zeros(2, np.int64)
+        self.wall_sphere = np.zeros(0, np.int32)
+        self.wall_id = np.zeros(0, np.int32)
+        self._no_chunks(n)
         self.pos_ref = state.pos.copy()
         self.wall_ref = walls.point.copy() if walls is not None else np.zeros((0, 3))
         self.n_builds += 1

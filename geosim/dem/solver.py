@@ -118,7 +118,6 @@ class DESolver:
             parallel = numba.get_num_threads() > 1 and state.n_active >= 20000
         self.parallel = bool(parallel)
         self._block_f = np.zeros(N_BLOCKS)
-        self._block_i = np.zeros(N_BLOCKS, np.int64)
         self._no_walls = Walls(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(3), 0)
 
     # -------------------------------------------------------------- loop pieces
@@ -182,11 +181,12 @@ class DESolver:
                 s.material, s.active, m.young, m.stiffness_ratio, m.tan_friction,
                 m.rolling_stiffness, m.rolling_plastic, m.damping,
                 nl.pair_i, nl.pair_j, nl.chunk_pair_start, nl.n_chunks, nl.leftover,
-                nl.hist_s, nl.hist_r, nl.with_rolling,
+                nl.hist_s, nl.hist_r, nl.with_rolling, nl.chunk_sphere_start,
+                nl.chunk_wall_start, nl.late, nl.late_idx, nl.late_wall_lo, nl.late_wall_hi,
                 w.point, w.normal, w.velocity, w.material, nl.wall_sphere, nl.wall_id,
-                nl.n_wc, nl.wall_hist_s, nl.wall_hist_r, w.out_force,
+                nl.n_wc, nl.wall_hist_s, nl.wall_hist_r, nl.wall_fc, w.out_force,
                 float(g[0]), float(g[1]), float(g[2]), self.dt, N_BLOCKS, self._block_f,
-                self._block_i)
+                nl.chunk_disp, nl.chunk_bad)
             left -= done
             self.n_steps += done
             self.time += done * self.dt
