@@ -43,9 +43,11 @@ def _worker(scene_path: str, rolling: bool) -> None:
     walls = dem.box_walls([0, 0, 0], [float(d["side_x"]), float(d["side_y"]),
                                       float(d["height"])], top=False)
     threads = numba.get_num_threads()
+    parallel = {"on": True, "off": False}.get(os.environ.get("AB_PARALLEL", ""), threads > 1)
     sol = dem.DESolver(st, mats, walls, dt=dt, gravity=tuple(d["gravity"]),
-                       skin=float(d["skin"]), parallel=threads > 1)
-    print(json.dumps(dict(ready=True, file=geosim.__file__, threads=threads)), flush=True)
+                       skin=float(d["skin"]), parallel=parallel)
+    print(json.dumps(dict(ready=True, file=geosim.__file__, threads=threads,
+                          parallel=sol.parallel)), flush=True)
     for line in sys.stdin:
         cmd = line.split()
         if cmd[0] == "step":
@@ -63,8 +65,9 @@ def _worker(scene_path: str, rolling: bool) -> None:
 
 
 class Worker:
-    def __init__(self, tree: str, threads: int, scene: str, rolling: bool):
+    def __init__(self, tree: str, threads: int, scene: str, rolling: bool, parallel: str = ""):
         env = dict(os.environ)
+        env["AB_PARALLEL"] = parallel
         env["PYTHONPATH"] = str(Path(tree).resolve())
         for k in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
             env[k] = str(threads)
@@ -91,7 +94,7 @@ class Worker:
 
 
 def ab(base: str, new: str, n_target: int, threads: int, windows: int, steps: int, warm: int,
-       rolling: bool = False, say=print) -> dict:
+       rolling: bool = False, parallel_a: str = "", parallel_b: str = "", say=print) -> dict:
     from geosim.bench.dem import DemParams, mirror_tile, save_scene, settle, tile_counts
 
     p = DemParams()
@@ -101,9 +104,11 @@ def ab(base: str, new: str, n_target: int, threads: int, windows: int, steps: in
     with tempfile.TemporaryDirectory() as tmp:
         sp = str(Path(tmp) / "scene.npz")
         save_scene(sp, scene, p)
-        a = Worker(base, threads, sp, rolling)
-        b = Worker(new, threads, sp, rolling)
-        say(f"A = {a.info['file']}  B = {b.info['file']}  threads {threads}, n = {n}")
+        a = Worker(base, threads, sp, rolling, parallel_a)
+        b = Worker(new, threads, sp, rolling, parallel_b)
+        say(f"A = {a.info['file']} (parallel kernels: {a.info['parallel']})  B = "
+            f"{b.info['file']} (parallel kernels: {b.info['parallel']})  threads {threads}, "
+            f"n = {n}")
         a.ask(f"step {warm}")
         b.ask(f"step {warm}")
         ta, tb, ra, rb, loads = [], [], [], [], []
@@ -126,6 +131,7 @@ def ab(base: str, new: str, n_target: int, threads: int, windows: int, steps: in
         b.close()
     ratios = np.array(ta) / np.array(tb)
     out = dict(n=n, threads=threads, steps=steps, windows=windows, rolling=rolling,
+               parallel_a=a.info["parallel"], parallel_b=b.info["parallel"],
                best_a_ms=min(ta) * 1e3 / steps, best_b_ms=min(tb) * 1e3 / steps,
                best_ratio=min(ta) / min(tb), median_pair_ratio=float(np.median(ratios)),
                mps_a=n * steps / min(ta) / 1e6, mps_b=n * steps / min(tb) / 1e6,
@@ -152,6 +158,9 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=0, help="steps per window (0: 2e6/n)")
     ap.add_argument("--warm", type=int, default=50)
     ap.add_argument("--rolling", action="store_true")
+    ap.add_argument("--parallel-a", default="", choices=["", "on", "off"],
+                    help="force A's DESolver(parallel=...); default: threads > 1")
+    ap.add_argument("--parallel-b", default="", choices=["", "on", "off"])
     ap.add_argument("--json", default=None)
     args = ap.parse_args()
     outs = []
@@ -159,7 +168,7 @@ def main() -> None:
         for th in [int(t) for t in args.threads.split(",")]:
             steps = args.steps or max(10, int(2e6 / n))
             outs.append(ab(args.base, args.new, n, th, args.windows, steps, args.warm,
-                           args.rolling))
+                           args.rolling, args.parallel_a, args.parallel_b))
     if args.json:
         Path(args.json).write_text(json.dumps(outs, indent=1))
 
