@@ -6,10 +6,11 @@ soil faces, and the tunnel wall's faces in the DE section, which belong to the c
 elements) and the lining shells on the soil side (active from the ``line`` stage). Table
 III's two rows give the DE materials: row 0 the spheres, row 1 the interface.
 
-During excavation the wall in the DE section has no active element left (the core is gone
-and the lining is not yet in): as the paper's section 5.1 describes, its facets stay on
-and its nodes follow the displacement of the nearest ring of FE wall nodes in the plane of
-the section, staying fixed along the axis.
+During excavation the wall in the DE section has no active element left where the spheres
+are (the core is gone and the lining is not yet in): as the paper's section 5.1 describes,
+its facets stay on and those nodes follow the displacement of the nearest ring of FE wall
+nodes in the plane of the section, staying fixed along the axis; the wall nodes that keep
+soil elements (below a zone that starts at the axis level) move freely as FE boundary.
 """
 
 from __future__ import annotations
@@ -103,7 +104,10 @@ def de_wall_followers(tm) -> tuple[np.ndarray, np.ndarray]:
     """Wall nodes left without an active element, and the FE wall node each follows.
 
     The wall rings of the sweep have the same nodes round them in the same angular order,
-    so a node follows the node at its place in the nearest ring that still has soil.
+    so a node follows the node at its place in the nearest ring that still has soil all
+    round. Only the nodes without an element follow: where the DE zone covers part of the
+    ring (from the axis level up), the rest of the ring is FE boundary and moves freely
+    under the released stress, as the FE wall elsewhere (the paper's section 5.1).
     """
     model, mesh = tm.fe.model, tm.mesh
     used = np.zeros(mesh.n_nodes, bool)
@@ -119,8 +123,9 @@ def de_wall_followers(tm) -> tuple[np.ndarray, np.ndarray]:
         if not cands:
             continue
         j = min(cands, key=lambda j: abs(ys[j] - ys[k]))
-        nodes.append(ring)
-        refs.append(rings[j])
+        bare = ~used[ring]
+        nodes.append(ring[bare])
+        refs.append(rings[j][bare])
     if not nodes:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
     return np.concatenate(nodes), np.concatenate(refs)
