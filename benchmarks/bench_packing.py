@@ -28,6 +28,7 @@ BASE = dict(radius_mean=0.065, radius_spread=0.2, porosity=0.43, stress=100e3, s
 def flipped(sample, n_target: int, relax_steps: int):
     """Cube holding ~n_target spheres, built from ``sample``; returns figures."""
     t0 = time.perf_counter()
+    c0 = time.process_time()
     # a cube of whole 2L blocks (8 samples each) holding about n_target spheres
     t = n_target / (8 * sample.n)
     combos = [(a, b, c) for a in range(1, 9) for b in range(1, a + 1) for c in range(1, b + 1)]
@@ -44,7 +45,8 @@ def flipped(sample, n_target: int, relax_steps: int):
     out = pk.select(keep)
     t = time.perf_counter() - t0
     return out, (lo, hi), dict(time_tile=t_tile, time_relax=rep.wall_time, time=t,
-                               n_relaxed=pk.n, unbalanced=rep.unbalanced)
+                               cpu=time.process_time() - c0, n_relaxed=pk.n,
+                               unbalanced=rep.unbalanced)
 
 
 def main() -> None:
@@ -55,32 +57,44 @@ def main() -> None:
     ap.add_argument("--relax", type=int, default=200)
     a = ap.parse_args()
 
-    direct = []
+    # CPU seconds (all threads) beside the wall time: on a shared machine the wall time
+    # waits for other jobs, and with NUMBA_NUM_THREADS=1 the CPU time is the quiet wall time
+    direct, direct_cpu = [], []
     for n in a.direct:
+        c0 = time.process_time()
         s = make_sample(SampleSpec(n_spheres=n, **BASE))
         direct.append((n, s.wall_time, s.steps))
-        print(f"direct  n={n:>7d}  {s.wall_time:8.1f} s  {s.steps} steps  "
-              f"porosity {s.porosity:.4f}  Z {s.coordination:.3f}", flush=True)
+        direct_cpu.append(time.process_time() - c0)
+        print(f"direct  n={n:>7d}  {s.wall_time:8.1f} s ({direct_cpu[-1]:.1f} s CPU)  "
+              f"{s.steps} steps  porosity {s.porosity:.4f}  Z {s.coordination:.3f}", flush=True)
     nn = np.log([d[0] for d in direct])
     tt = np.log([d[1] for d in direct])
     b, loga = np.polyfit(nn, tt, 1)
     print(f"direct fit: t = {math.exp(loga):.3g} * N^{b:.3f} s", flush=True)
+    bc, logac = np.polyfit(nn, np.log(direct_cpu), 1)
+    print(f"direct fit, CPU: t = {math.exp(logac):.3g} * N^{bc:.3f} s", flush=True)
 
     t0 = time.perf_counter()
+    c0 = time.process_time()
     sample = make_sample(SampleSpec(n_spheres=a.sample, **BASE))
     t_sample = time.perf_counter() - t0
+    c_sample = time.process_time() - c0
     print(f"sample  n={sample.n}  {t_sample:.1f} s  porosity {sample.porosity:.4f}  "
           f"Z(walls) {sample.coordination:.3f}  max overlap {sample.max_overlap:.4%}",
           flush=True)
     print("| N | flipping (s) | of which sample / tile / relax (s) | direct (s) | ratio | "
+          "flipping, CPU (s) | direct, CPU (s) | ratio, CPU | "
           "porosity | seam slab 2d (min..max) | seam slab 1d (max) | max overlap | Z core |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for n in a.sizes:
         pk, (lo, hi), f = flipped(sample, n, a.relax)
         total = t_sample + f["time"]
         measured = [d for d in direct if d[0] == pk.n]
         t_direct = measured[0][1] if measured else math.exp(loga) * pk.n**b
         tag = "" if measured else " (extrap.)"
+        cpu = c_sample + f["cpu"]
+        cpu_direct = (direct_cpu[[d[0] for d in direct].index(pk.n)] if measured
+                      else math.exp(logac) * pk.n**bc)
         por = box_porosity(pk, lo, hi)
         L = sample.edge
         seams = np.arange(1, int(round(hi[0] / L))) * L
@@ -88,10 +102,11 @@ def main() -> None:
         core_lo, core_hi = lo + 2 * d, hi - 2 * d
         prof2 = slab_profile(pk, 0, seams, 2 * d, core_lo, core_hi) - por
         prof1 = slab_profile(pk, 0, seams, d, core_lo, core_hi) - por
-        z = coordination(pk, region=(lo + L, hi - L))
+        z = coordination(pk, region=(core_lo, core_hi))  # two diameters in from the faces
         ov = max_overlap(pk.position, pk.radius)
         print(f"| {pk.n} | {total:.1f} | {t_sample:.1f} / {f['time_tile']:.2f} / "
               f"{f['time_relax']:.1f} | {t_direct:.0f}{tag} | {t_direct / total:.1f} | "
+              f"{cpu:.1f} | {cpu_direct:.0f}{tag} | {cpu_direct / cpu:.1f} | "
               f"{por:.4f} | {prof2.min():+.3f}..{prof2.max():+.3f} | {prof1.max():+.3f} | "
               f"{ov:.3%} | {z:.3f} |", flush=True)
     print(f"sample coordination (walls counted) {sample.coordination:.3f}")
