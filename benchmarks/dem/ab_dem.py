@@ -9,6 +9,10 @@ On a machine shared with other jobs the load changes from second to second, so e
 window pair is timed within the same few seconds, and the figures reported are the ratio
 of the best windows and the median ratio of the pairs. After the last window the end
 states are compared (largest position difference; 0 means bitwise-identical trajectories).
+Each window's CPU time (``time.process_time`` of the worker) is reported too: on one
+thread it is the time the code really ran, whatever share of a core the other jobs left
+it; on two threads it also counts the threads' waiting, so there the wall time is the
+measure.
 """
 
 from __future__ import annotations
@@ -46,16 +50,30 @@ def _worker(scene_path: str, rolling: bool) -> None:
     parallel = {"on": True, "off": False}.get(os.environ.get("AB_PARALLEL", ""), threads > 1)
     sol = dem.DESolver(st, mats, walls, dt=dt, gravity=tuple(d["gravity"]),
                        skin=float(d["skin"]), parallel=parallel)
+    spent = [0.0]
+    update = sol.update_neighbours
+
+    def timed_update():  # the rebuilds' share of a window (build and time-step check)
+        t0 = time.perf_counter()
+        r = update()
+        spent[0] += time.perf_counter() - t0
+        return r
+
+    sol.update_neighbours = timed_update
     print(json.dumps(dict(ready=True, file=geosim.__file__, threads=threads,
                           parallel=sol.parallel)), flush=True)
     for line in sys.stdin:
         cmd = line.split()
         if cmd[0] == "step":
             b0 = sol.nl.n_builds
+            spent[0] = 0.0
+            c0 = time.process_time()
             t0 = time.perf_counter()
             sol.step(int(cmd[1]))
             t = time.perf_counter() - t0
-            print(json.dumps(dict(t=t, rebuilds=sol.nl.n_builds - b0)), flush=True)
+            cpu = time.process_time() - c0
+            print(json.dumps(dict(t=t, cpu=cpu, rebuild_t=spent[0],
+                                  rebuilds=sol.nl.n_builds - b0)), flush=True)
         elif cmd[0] == "dump":
             order = np.argsort(st.ids)
             np.savez(cmd[1], pos=st.pos[order], vel=st.vel[order], angvel=st.angvel[order])
@@ -111,18 +129,27 @@ def ab(base: str, new: str, n_target: int, threads: int, windows: int, steps: in
             f"n = {n}")
         a.ask(f"step {warm}")
         b.ask(f"step {warm}")
-        ta, tb, ra, rb, loads = [], [], [], [], []
+        ta, tb, ca, cb, ra, rb, loads = [], [], [], [], [], [], []
+        sa, sb, ua, ub = [], [], [], []  # stepping time without rebuilds; rebuild time
         for w in range(windows):
             loads.append(os.getloadavg()[0])
             order = (a, b) if w % 2 == 0 else (b, a)
             res = {id(x): x.ask(f"step {steps}") for x in order}
             ta.append(res[id(a)]["t"])
             tb.append(res[id(b)]["t"])
+            ca.append(res[id(a)]["cpu"])
+            cb.append(res[id(b)]["cpu"])
+            ua.append(res[id(a)]["rebuild_t"])
+            ub.append(res[id(b)]["rebuild_t"])
+            sa.append(ta[-1] - ua[-1])
+            sb.append(tb[-1] - ub[-1])
             ra.append(res[id(a)]["rebuilds"])
             rb.append(res[id(b)]["rebuilds"])
-            say(f"  window {w}: A {ta[-1] * 1e3 / steps:7.2f} ms/step ({ra[-1]} rebuilds)"
-                f"  B {tb[-1] * 1e3 / steps:7.2f} ms/step ({rb[-1]} rebuilds)"
-                f"  A/B {ta[-1] / tb[-1]:.3f}  load {loads[-1]:.2f}")
+            say(f"  window {w}: A {ta[-1] * 1e3 / steps:7.2f} ms/step ({ra[-1]} rebuilds, "
+                f"{ua[-1] * 1e3:.0f} ms)  B {tb[-1] * 1e3 / steps:7.2f} ms/step ({rb[-1]} "
+                f"rebuilds, {ub[-1] * 1e3:.0f} ms)"
+                f"  A/B {ta[-1] / tb[-1]:.3f} (CPU time {ca[-1] / cb[-1]:.3f})"
+                f"  load {loads[-1]:.2f}")
         a.ask(f"dump {tmp}/a.npz")
         b.ask(f"dump {tmp}/b.npz")
         ea, eb = np.load(f"{tmp}/a.npz"), np.load(f"{tmp}/b.npz")
@@ -135,12 +162,23 @@ def ab(base: str, new: str, n_target: int, threads: int, windows: int, steps: in
                best_a_ms=min(ta) * 1e3 / steps, best_b_ms=min(tb) * 1e3 / steps,
                best_ratio=min(ta) / min(tb), median_pair_ratio=float(np.median(ratios)),
                mps_a=n * steps / min(ta) / 1e6, mps_b=n * steps / min(tb) / 1e6,
+               best_cpu_ratio=min(ca) / min(cb),
+               best_step_ratio=min(sa) / min(sb),
+               median_step_pair_ratio=float(np.median(np.array(sa) / np.array(sb))),
+               rebuild_ms_a=sum(ua) * 1e3 / max(1, sum(ra)),
+               rebuild_ms_b=sum(ub) * 1e3 / max(1, sum(rb)),
+               median_cpu_pair_ratio=float(np.median(np.array(ca) / np.array(cb))),
                rebuilds_a=sum(ra), rebuilds_b=sum(rb), max_pos_diff=dpos,
                load_min=min(loads), load_max=max(loads))
     say(f"n={n} threads={threads}: best A {out['best_a_ms']:.2f} ms/step "
         f"({out['mps_a']:.2f} M/s), best B {out['best_b_ms']:.2f} ms/step "
         f"({out['mps_b']:.2f} M/s); speed-up B over A: best {out['best_ratio']:.3f}, "
-        f"median of pairs {out['median_pair_ratio']:.3f}; max |dpos| {dpos:.3e} m; "
+        f"median of pairs {out['median_pair_ratio']:.3f}; CPU time: best "
+        f"{out['best_cpu_ratio']:.3f}, median {out['median_cpu_pair_ratio']:.3f}; stepping "
+        f"without rebuilds: best {out['best_step_ratio']:.3f}, median "
+        f"{out['median_step_pair_ratio']:.3f}; per rebuild {out['rebuild_ms_a']:.0f} -> "
+        f"{out['rebuild_ms_b']:.0f} ms; "
+        f"max |dpos| {dpos:.3e} m; "
         f"load {out['load_min']:.2f}-{out['load_max']:.2f}")
     return out
 
