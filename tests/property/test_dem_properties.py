@@ -142,6 +142,46 @@ def test_serial_and_parallel_kernels_agree_bitwise():
     assert np.array_equal(t_ser, s.torque)
 
 
+def _walled_run(parallel, fused, steps=40):
+    """A settling box of 3000 spheres (two materials, rolling), stepped by the fused loop
+    (``DESolver.step``) or by its pieces one step at a time."""
+    rng = np.random.default_rng(5)
+    n = 3000
+    box = np.array([2.0, 0.5, 0.5])
+    pos = 0.04 + rng.random((n, 3)) * (box - 0.08)
+    s = dem.make_state(pos, 0.03 * (1 + 0.2 * rng.random(n)), MATS,
+                       material=rng.integers(0, 2, n), vel=rng.normal(size=(n, 3)) * 0.1,
+                       angvel=rng.normal(size=(n, 3)))
+    walls = dem.box_walls([0, 0, 0], box, top=False)
+    sol = dem.DESolver(s, MATS, walls, dt=2e-5, skin=0.003, parallel=parallel)
+    if fused:
+        sol.step(steps)
+    else:
+        for _ in range(steps):
+            sol.update_neighbours()
+            sol.compute_forces()
+            sol.advance()
+    return sol
+
+
+def test_fused_loop_equals_its_pieces_bitwise():
+    """``DESolver.step`` integrates each chunk inside the force loop and the spheres of
+    leftover pairs after those pairs; every sum must still run in the order of
+    ``compute_forces`` + ``advance``, serial or parallel, walls included."""
+    ref = _walled_run(parallel=False, fused=False)
+    nl = ref.nl
+    assert nl.n_chunks >= 6 and nl.leftover.size > 0 and nl.n_wc > 0 and nl.n_builds > 1
+    for parallel in (False, True):
+        sol = _walled_run(parallel=parallel, fused=True)
+        assert sol.nl.n_builds == nl.n_builds
+        for name in ("pos", "vel", "angvel"):
+            assert np.array_equal(getattr(sol.state, name), getattr(ref.state, name)), name
+        assert np.array_equal(sol.nl.hist_s, nl.hist_s)
+        assert np.array_equal(sol.nl.hist_r, nl.hist_r)
+        assert np.array_equal(sol.nl.wall_hist_s, nl.wall_hist_s)
+        assert np.array_equal(sol.walls.out_force, ref.walls.out_force)
+
+
 def test_history_survives_rebuild_and_spatial_sort():
     """Shear forces of persisting pairs are carried across a rebuild that reorders spheres."""
     s = _dense_state(7, n=60)
