@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from geosim.fem._mat_kernels import W_SIZE, stress_update
+from geosim.fem._mat_kernels import MOHR_COULOMB, W_SIZE, elastic_update, stress_update
 
 XI = np.array(
     [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1],
@@ -299,6 +299,80 @@ def _add_btsigma(bg, s, wt, fe):
         fe[a, 2] += wt * (s[5] * b0 + s[4] * b1 + s[2] * b2)
 
 
+#: Cubic start for the largest root y of 4 y^3 - 3 y = q, q in [0, 1] (y = cos(acos(q)/3),
+#: 0.866..1); a least-squares fit, error below 7e-5, which two Newton steps take to round-off.
+_CUBIC_START = (0.8660925189373911, 0.16521471728226367, -0.04063050500491641,
+                0.009374484524025145)
+
+
+@njit(cache=True)
+def _trial_inside(s, sphi, c2, sig_t):
+    """True when the stress s (6) lies inside every Mohr-Coulomb yield plane by a clear margin.
+
+    The same test and margin as the fast path of :func:`~geosim.fem._mat_kernels.mc_update`,
+    without its four trigonometric calls. With the mean stress p, J2, J3 of the deviator and
+    r = 2 sqrt(J2/3), the principal deviatoric stresses are r y_k with y_k the roots of the
+    Chebyshev cubic 4 y^3 - 3 y = c3, c3 = (3 sqrt(3)/2) J3 / J2^(3/2). The root of largest
+    magnitude, |y| = cos(acos(|c3|)/3) in [0.866, 1], has the sign of c3 and is simple: a cubic
+    start and two Newton steps give it to round-off; the other two are
+    -y/2 +- sqrt(3 (1 - y^2))/2. A double root there is ill-conditioned in y, which limits
+    their accuracy to ~1e-8 r, far inside the margin 1e-6 (|p| + r + 2 c cos phi): a point
+    this test passes is one the full return leaves at its trial stress too.
+    """
+    pm = (s[0] + s[1] + s[2]) / 3.0
+    d0 = s[0] - pm
+    d1 = s[1] - pm
+    d2 = s[2] - pm
+    j2 = 0.5 * (d0 * d0 + d1 * d1 + d2 * d2) + s[3] * s[3] + s[4] * s[4] + s[5] * s[5]
+    if j2 > 0.0:
+        j3 = (d0 * (d1 * d2 - s[4] * s[4]) - s[3] * (s[3] * d2 - s[4] * s[5])
+              + s[5] * (s[3] * s[4] - d1 * s[5]))
+        sj = math.sqrt(j2)
+        c3 = 1.5 * math.sqrt(3.0) * j3 / (j2 * sj)
+        q = min(1.0, abs(c3))
+        y = _CUBIC_START[0] + q * (_CUBIC_START[1] + q * (_CUBIC_START[2] + q * _CUBIC_START[3]))
+        y -= (4.0 * y * y * y - 3.0 * y - q) / (12.0 * y * y - 3.0)
+        y -= (4.0 * y * y * y - 3.0 * y - q) / (12.0 * y * y - 3.0)
+        dq = 3.0 * (1.0 - y * y)
+        sq = math.sqrt(dq) if dq > 0.0 else 0.0
+        r = 2.0 * sj / math.sqrt(3.0)
+        if c3 >= 0.0:
+            hi = r * y
+            lo = -0.5 * r * (y + sq)
+        else:
+            hi = 0.5 * r * (y + sq)
+            lo = -r * y
+    elif j2 == 0.0:
+        r = hi = lo = 0.0
+    else:
+        return False  # not finite
+    margin = 1e-6 * (abs(pm) + r + c2) + 1e-300
+    # the main plane of the largest and smallest principal stress dominates the other two
+    # (1 + sin phi > 0, 1 - sin phi > 0), the largest the tension planes
+    return ((1.0 + sphi) * hi - (1.0 - sphi) * lo + 2.0 * sphi * pm - c2 < -margin
+            and pm + hi - sig_t < -margin)
+
+
+@njit(cache=True)
+def _point_update(kind, s, de, K, G, c, sphi, cphi, spsi, sig_t, w, o_save):
+    """:func:`~geosim.fem._mat_kernels.stress_update` of one point, its elastic case first.
+
+    A Mohr-Coulomb point whose trial stress passes :func:`_trial_inside` keeps the trial
+    stress, which is what the full update returns for it; any other goes to the full update
+    from its old stress (saved in ``w[o_save:o_save + 6]``). Returns the plastic volumetric
+    strain increment.
+    """
+    if kind == MOHR_COULOMB:
+        for k in range(6):
+            w[o_save + k] = s[k]
+        elastic_update(s, de, K, G)
+        if _trial_inside(s, sphi, 2.0 * c * cphi, sig_t):
+            return 0.0
+        for k in range(6):
+            s[k] = w[o_save + k]
+    return stress_update(kind, s, de, K, G, c, sphi, cphi, spsi, sig_t, w)
+
+
 @njit(parallel=True, cache=True)
 def hex1_forces(u, conn, active, mat, kind, Km, Gm, Em, num, cm, sphi, cphi, spsi, sigt,
                 bgrad, vol, gamma, frame, half, hg_scale, stress, strain, epv, hq, hg, work,
@@ -352,8 +426,8 @@ def hex1_forces(u, conn, active, mat, kind, Km, Gm, Em, num, cm, sphi, cphi, sps
                 w[O_S + k] = s[k]
                 w[O_S + 6 + k] = 0.0
             _elastic_into(w[O_S + 6:O_S + 12], de, Km[m], Gm[m])
-        epv[e] += stress_update(kind[m], s, de, Km[m], Gm[m], cm[m], sphi[m], cphi[m],
-                                spsi[m], sigt[m], w)
+        epv[e] += _point_update(kind[m], s, de, Km[m], Gm[m], cm[m], sphi[m], cphi[m],
+                                spsi[m], sigt[m], w, O_Q + 6)
         if kind[m] != 0:
             tr2 = 0.0
             ac2 = 0.0
@@ -383,6 +457,8 @@ def hex8_forces(u, conn, active, mat, kind, Km, Gm, cm, sphi, cphi, spsi, sigt,
 
     At Gauss point g the strain is eps_g = B_g u with its volumetric part replaced by the
     element mean b . u; f = sum_g wJ_g [B_g^T sigma_g + p_g (b - B_g,vol)], p_g = tr(sigma_g)/3.
+    One pass per Gauss point: its strain, stress update (:func:`_point_update`) and both force
+    terms, added to the nodal force in the order of the two-pass form (same rounding).
 
     stress, strain : (n_hex, 8, 6); epv : (n_hex, 8).
     """
@@ -403,29 +479,73 @@ def hex8_forces(u, conn, active, mat, kind, Km, Gm, cm, sphi, cphi, spsi, sigt,
             w[O_UE + 3 * a + 1] = u[n, 1]
             w[O_UE + 3 * a + 2] = u[n, 2]
         m = mat[e]
-        eps = w[O_Q:O_Q + 6]
-        de = w[O_G:O_G + 6]
-        _strain_from(bgrad[e], w, eps)
-        vbar = (eps[0] + eps[1] + eps[2]) / 3.0
+        km, K, G, c, sp, cp, ss, st = kind[m], Km[m], Gm[m], cm[m], sphi[m], cphi[m], spsi[m], sigt[m]
         bg = bgrad[e]
+        e0 = 0.0
+        e1 = 0.0
+        e2 = 0.0
+        for a in range(8):
+            e0 += bg[a, 0] * w[O_UE + 3 * a]
+            e1 += bg[a, 1] * w[O_UE + 3 * a + 1]
+            e2 += bg[a, 2] * w[O_UE + 3 * a + 2]
+        vbar = (e0 + e1 + e2) / 3.0
+        de = w[O_G:O_G + 6]
         for g in range(8):
-            _strain_from(dn[e, g], w, eps)
-            vg = (eps[0] + eps[1] + eps[2]) / 3.0
-            se = strain[e, g]
-            for k in range(3):
-                eps[k] += vbar - vg
-            for k in range(6):
-                de[k] = eps[k] - se[k]
-                se[k] = eps[k]
-            s = stress[e, g]
-            epv[e, g] += stress_update(kind[m], s, de, Km[m], Gm[m], cm[m], sphi[m], cphi[m],
-                                       spsi[m], sigt[m], w)
-            wt = wj[e, g]
-            _add_btsigma(dn[e, g], s, wt, fe)
-            p = (s[0] + s[1] + s[2]) / 3.0
+            d = dn[e, g]
+            # eps_g = B_g u (the sums of _strain_from, in its order)
+            e0 = 0.0
+            e1 = 0.0
+            e2 = 0.0
+            e3 = 0.0
+            e4 = 0.0
+            e5 = 0.0
             for a in range(8):
-                for i in range(3):
-                    fe[a, i] += wt * p * (bg[a, i] - dn[e, g, a, i])
+                ux = w[O_UE + 3 * a]
+                uy = w[O_UE + 3 * a + 1]
+                uz = w[O_UE + 3 * a + 2]
+                b0 = d[a, 0]
+                b1 = d[a, 1]
+                b2 = d[a, 2]
+                e0 += b0 * ux
+                e1 += b1 * uy
+                e2 += b2 * uz
+                e3 += b1 * ux + b0 * uy
+                e4 += b2 * uy + b1 * uz
+                e5 += b0 * uz + b2 * ux
+            vg = (e0 + e1 + e2) / 3.0
+            e0 += vbar - vg
+            e1 += vbar - vg
+            e2 += vbar - vg
+            se = strain[e, g]
+            de[0] = e0 - se[0]
+            de[1] = e1 - se[1]
+            de[2] = e2 - se[2]
+            de[3] = e3 - se[3]
+            de[4] = e4 - se[4]
+            de[5] = e5 - se[5]
+            se[0] = e0
+            se[1] = e1
+            se[2] = e2
+            se[3] = e3
+            se[4] = e4
+            se[5] = e5
+            s = stress[e, g]
+            epv[e, g] += _point_update(km, s, de, K, G, c, sp, cp, ss, st, w, O_S)
+            wt = wj[e, g]
+            s0 = s[0]
+            s1 = s[1]
+            s2 = s[2]
+            s3 = s[3]
+            s4 = s[4]
+            s5 = s[5]
+            wp = wt * ((s0 + s1 + s2) / 3.0)
+            for a in range(8):
+                b0 = d[a, 0]
+                b1 = d[a, 1]
+                b2 = d[a, 2]
+                fe[a, 0] = (fe[a, 0] + wt * (s0 * b0 + s3 * b1 + s5 * b2)) + wp * (bg[a, 0] - b0)
+                fe[a, 1] = (fe[a, 1] + wt * (s3 * b0 + s1 * b1 + s4 * b2)) + wp * (bg[a, 1] - b1)
+                fe[a, 2] = (fe[a, 2] + wt * (s5 * b0 + s4 * b1 + s2 * b2)) + wp * (bg[a, 2] - b2)
 
 
 @njit(parallel=True, cache=True)
