@@ -14,26 +14,31 @@ FREE = 1
 PRESCRIBED = 2
 
 
+@njit(cache=True, inline="always")
+def _slot_sum(f2, ptr, slots, n):
+    """Sum of the rows f2[slots[p]] for p in ptr[n] .. ptr[n+1]-1, in that order."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    for p in range(ptr[n], ptr[n + 1]):
+        sl = slots[p]
+        s0 += f2[sl, 0]
+        s1 += f2[sl, 1]
+        s2 += f2[sl, 2]
+    return s0, s1, s2
+
+
 @njit(parallel=True, cache=True)
 def gather(fe, ptr, slots, out, accumulate):
     """out[n] (+)= sum of fe[e, a] over the element slots (e*k + a) incident to node n.
 
-    fe : (n_elem, k, 3) float64; ptr : (n_nodes + 1,) int64; slots : (n_elem*k,) int64 (CSR);
-    out : (n_nodes, 3) float64. One writer per node, fixed summation order: reproducible.
+    fe : (n_elem, k, 3) float64, C-contiguous; ptr : (n_nodes + 1,) int64; slots :
+    (n_elem*k,) int64 (CSR); out : (n_nodes, 3) float64. One writer per node, fixed
+    summation order: reproducible.
     """
-    k = fe.shape[1]
-    nn = out.shape[0]
-    for n in prange(nn):
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        for p in range(ptr[n], ptr[n + 1]):
-            sl = slots[p]
-            e = sl // k
-            a = sl - e * k
-            s0 += fe[e, a, 0]
-            s1 += fe[e, a, 1]
-            s2 += fe[e, a, 2]
+    f2 = fe.reshape((fe.shape[0] * fe.shape[1], 3))  # slot e*k + a is row e*k + a
+    for n in prange(out.shape[0]):
+        s0, s1, s2 = _slot_sum(f2, ptr, slots, n)
         if accumulate:
             out[n, 0] += s0
             out[n, 1] += s1
@@ -42,6 +47,38 @@ def gather(fe, ptr, slots, out, accumulate):
             out[n, 0] = s0
             out[n, 1] = s1
             out[n, 2] = s2
+
+
+@njit(parallel=True, cache=True)
+def gather_forces(fe, ptr, slots, sf, sptr, sslots, sm, rptr, rslots, out_f, out_m):
+    """The nodal forces and moments of one FE step, :func:`gather` three times in one call.
+
+    out_f[n] = sum of the hex slots of node n, plus the sum of its shell slots (added
+    after, as ``gather(fe, ..., False)`` then ``gather(sf, ..., True)`` do); out_m[r] = sum
+    of the shell moment slots of rotation row r. fe : (n_hex, 8, 3), sf, sm : (n_shell, 4,
+    3), C-contiguous; ptr, sptr : (n_nodes + 1,), rptr : (n_rot + 1,) int64 with their slots.
+    """
+    f2 = fe.reshape((fe.shape[0] * fe.shape[1], 3))
+    s2 = sf.reshape((sf.shape[0] * sf.shape[1], 3))
+    m2 = sm.reshape((sm.shape[0] * sm.shape[1], 3))
+    nn = out_f.shape[0]
+    nr = out_m.shape[0]
+    for j in prange(nn + nr):
+        if j < nn:
+            a0, a1, a2 = _slot_sum(f2, ptr, slots, j)
+            b0, b1, b2 = _slot_sum(s2, sptr, sslots, j)
+            out_f[j, 0] = a0
+            out_f[j, 1] = a1
+            out_f[j, 2] = a2
+            out_f[j, 0] += b0
+            out_f[j, 1] += b1
+            out_f[j, 2] += b2
+        else:
+            r = j - nn
+            c0, c1, c2 = _slot_sum(m2, rptr, rslots, r)
+            out_m[r, 0] = c0
+            out_m[r, 1] = c1
+            out_m[r, 2] = c2
 
 
 @njit(cache=True)

@@ -17,7 +17,7 @@ import numpy as np
 from geosim.errors import ConfigError, MeshError
 from geosim.fem import _hex_kernels as hk
 from geosim.fem import _shell_kernels as sk
-from geosim.fem._dr_kernels import assemble_nodal, gather, incidence
+from geosim.fem._dr_kernels import assemble_nodal, gather, gather_forces, incidence
 from geosim.fem.materials import ELASTIC, Material, MaterialTable
 from geosim.mesh.arrays import Mesh
 
@@ -478,15 +478,19 @@ def _internal_forces(model: FEModel, state: FEState, out_f: np.ndarray,
                            mats.c, mats.sin_phi, mats.cos_phi, mats.sin_psi, mats.tension,
                            h.dn, h.wj, h.bgrad, state.hex_stress, state.hex_strain,
                            state.hex_epv, sc["work"], sc["fe"])
-        gather(sc["fe"], h.ptr, h.slots, out_f, False)
-    else:
-        out_f[:] = 0.0
     if s.n:
         sk.shell_forces(state.u, state.rot, s.conn, s.rconn, model.shell_active, s.mat, mats.E,
                         mats.nu, s.thick, s.frame, s.xl, s.b, s.area, s.gam, s.half, s.zg, s.wg,
                         model.hourglass, model.drilling, state.shell_ref, state.shell_stress,
                         state.shell_strain,
                         state.shell_res, sc["su"], sc["sw"], sc["sf"], sc["sm"])
+    if h.n and s.n:
+        gather_forces(sc["fe"], h.ptr, h.slots, sc["sf"], s.ptr, s.slots, sc["sm"], s.rptr,
+                      s.rslots, out_f, out_m)
+    elif h.n:
+        gather(sc["fe"], h.ptr, h.slots, out_f, False)
+    else:
+        out_f[:] = 0.0
         gather(sc["sf"], s.ptr, s.slots, out_f, True)
         gather(sc["sm"], s.rptr, s.rslots, out_m, False)
 
