@@ -18,7 +18,9 @@ and back, so that every call has a strain increment and points yield as they do 
 run. After each call the outputs are compared; the script reports whether they are
 bit-identical and, if not, the largest difference relative to the largest value. Timings
 are the best of ``--rounds`` interleaved rounds (old, new, old, new, ...) of ``--repeat``
-calls, and their ratio; the machine's load average is printed with them.
+calls, as wall time and as CPU time of the process (on a loaded machine the wall time
+includes the time the process waited for a core; on one thread the CPU time does not), with
+the ratios old/new and the median of the per-round ratios; the load average is printed.
 
 Usage::
 
@@ -100,25 +102,38 @@ class _Compare:
         return ", ".join(f"{k} {v:.2e}" for k, v in self.worst.items())
 
 
-def _interleaved(calls: dict, repeat: int, rounds: int) -> dict[str, float]:
-    """Best time per call of each of ``calls`` (name -> function of the call index)."""
-    best = {k: np.inf for k in calls}
+def _interleaved(calls: dict, repeat: int, rounds: int) -> dict[str, dict[str, float]]:
+    """Best wall and CPU (process) time per call of each of ``calls`` (name -> function of
+    the call index), and the median over rounds of the within-round ratio old/new."""
+    best = {k: {"wall": np.inf, "cpu": np.inf} for k in calls}
+    per_round = {k: [] for k in calls}
     i = 0
     for _ in range(rounds):
         for k, fn in calls.items():
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             for j in range(repeat):
                 fn(i + j)
-            best[k] = min(best[k], (time.perf_counter() - t0) / repeat)
+            wall = (time.perf_counter() - t0) / repeat
+            cpu = (time.process_time() - c0) / repeat
+            best[k]["wall"] = min(best[k]["wall"], wall)
+            best[k]["cpu"] = min(best[k]["cpu"], cpu)
+            per_round[k].append(wall)
         i += repeat
+    best["median_round_ratio"] = float(np.median(np.array(per_round["old"])
+                                                 / np.array(per_round["new"])))
     return best
 
 
-def _report(what: str, best: dict[str, float], cmp: _Compare) -> dict:
-    ratio = best["old"] / best["new"]
-    print(f"{what:10s} old {best['old'] * 1e3:8.3f} ms  new {best['new'] * 1e3:8.3f} ms  "
-          f"old/new {ratio:5.2f}  ({cmp}; load {os.getloadavg()[0]:.1f})", flush=True)
-    return {"t_old": best["old"], "t_new": best["new"], "ratio": ratio,
+def _report(what: str, best: dict, cmp: _Compare) -> dict:
+    o, n = best["old"], best["new"]
+    rw, rc = o["wall"] / n["wall"], o["cpu"] / n["cpu"]
+    print(f"{what:10s} wall old {o['wall'] * 1e3:7.3f} new {n['wall'] * 1e3:7.3f} ms "
+          f"(old/new {rw:4.2f}, median of rounds {best['median_round_ratio']:4.2f}); "
+          f"CPU old {o['cpu'] * 1e3:7.3f} new {n['cpu'] * 1e3:7.3f} ms (old/new {rc:4.2f}); "
+          f"{cmp}; load {os.getloadavg()[0]:.1f}", flush=True)
+    return {"wall_old": o["wall"], "wall_new": n["wall"], "cpu_old": o["cpu"],
+            "cpu_new": n["cpu"], "ratio_wall": rw, "ratio_cpu": rc,
+            "ratio_wall_median_rounds": best["median_round_ratio"],
             "identical": cmp.identical, "rel_diff": dict(cmp.worst)}
 
 

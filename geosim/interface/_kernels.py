@@ -13,6 +13,13 @@ its threaded twin :func:`interface_pass_parallel`. In that call:
 4. the facet forces go to the FE nodes (eq. 54, :func:`scatter_nodes`), serially in the
    order of the candidate rows, and are checked for finiteness on the way.
 
+The kernels below the threaded pass allocate nothing and are compiled without Numba's
+reference counting (``_nrt=False``): every array handed to a helper that Numba inlines
+(``_geometry`` takes 19) otherwise costs an atomic increment and decrement of its reference
+count per call, the hottest instructions of the pass in a ``perf`` profile of the
+tunnel_quick scene (``docs/performance_interface.md``). Without the runtime, code that
+allocated would not compile (the threaded pass's reduction does, so it keeps it).
+
 No write race, no dependence on the thread count: in step 3 every candidate row of a
 sphere and the sphere's force and torque are written by that sphere's iteration only; the
 scatter of step 4, the one place where many spheres meet (an FE node), runs on one thread
@@ -55,7 +62,7 @@ STATUS_OK, STATUS_REBUILD, STATUS_NONFINITE = 0, 1, 2
 CHECK_NONE, CHECK_SKIN, CHECK_FORCE = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def update_facets(node_ids, quads, tri, active, fe_x, fe_v, x, v, normal, out_facet_n,
                   out_facet_area2):
     """Gather FE nodes, place centre nodes (eq. 29), facet normals (eq. 30), nodal normals
@@ -119,7 +126,7 @@ def update_facets(node_ids, quads, tri, active, fe_x, fe_v, x, v, normal, out_fa
                 normal[o, d] /= s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def list_is_stale(skin, pos, pos_ref, sphere_active, sphere_active_ref, x, x_ref,
                   facet_active, facet_active_ref):
     """Verlet-skin test of the candidate list (see ``broadphase``).
@@ -254,7 +261,7 @@ def _geometry(p, f, full, cx, cy, cz, r, tri, facet_edge, x, nrm, facet_n, facet
     return r - dist > 0.0 and dist > -r
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _sphere_range(k0, k1, cand_sphere, seg_start, cand_facet, tri, facet_edge, facet_mat,
                   facet_active, edge_valence, node_valence, x, v, nrm, facet_n, facet_area2,
                   pos, vel, angvel, radius, material, sphere_active,
@@ -406,7 +413,7 @@ def _add_node(i, fx, fy, fz, n_loc, quads, node_ids, out):
             out[k, 2] += 0.25 * fz
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def scatter_nodes(n_c, cand_facet, tri, quads, node_ids, x, shp, weight, ff, fm, out_node_f):
     """Distribute contact forces to FE nodes, ``F_i = N_i f`` (eq. 54).
 
@@ -477,7 +484,7 @@ def scatter_nodes(n_c, cand_facet, tri, quads, node_ids, x, shp, weight, ff, fm,
     return n_bad
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def interface_pass_serial(check, skin, node_ids, quads, tri, facet_edge, facet_mat,
                           facet_active, edge_valence, node_valence, fe_x, fe_v, x, v, nrm,
                           facet_n, facet_area2, x_ref, facet_active_ref, pos_ref,

@@ -169,14 +169,14 @@ class Interface:
     def _pass(self, check: int, fe_x, fe_v, pos, vel, angvel, radius, material,
               sphere_active, materials: ContactMaterials, dt: float,
               out_sphere_f, out_sphere_t, out_node_f) -> tuple[int, int]:
-        # the threaded pass also on one thread: Numba compiles its loop body without
-        # aliasing between the arrays, which makes it faster than the serial twin
+        # one thread: the serial twin (the same result), which does not start the thread
+        # pool; compiled without reference counting it is also the faster loop
         args = (check, fe_x, fe_v, pos, vel, angvel, radius, material, sphere_active,
                 materials, dt, out_sphere_f, out_sphere_t, out_node_f)
-        if pos.shape[0] < PARALLEL_MIN_SPHERES:
-            return self._call(K.interface_pass_serial, *args)
         n_threads = numba.get_num_threads()
         use = max(1, min(n_threads, self.cand_sphere.shape[0] // SPHERES_PER_THREAD))
+        if pos.shape[0] < PARALLEL_MIN_SPHERES or use == 1:
+            return self._call(K.interface_pass_serial, *args)
         if use == n_threads:
             return self._call(K.interface_pass_parallel, *args)
         numba.set_num_threads(use)
