@@ -450,7 +450,7 @@ def hex1_forces(u, conn, active, mat, kind, Km, Gm, Em, num, cm, sphi, cphi, sps
             _hg_force(gamma[e], frame[e], hg[e], fe)
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, _nrt=False)
 def hex8_forces(u, conn, active, mat, kind, Km, Gm, cm, sphi, cphi, spsi, sigt,
                 dn, wj, bgrad, stress, strain, epv, work, out_fe):
     """Internal forces of fully integrated 2x2x2 hex8 with B-bar (mean dilatation).
@@ -459,6 +459,8 @@ def hex8_forces(u, conn, active, mat, kind, Km, Gm, cm, sphi, cphi, spsi, sigt,
     element mean b . u; f = sum_g wJ_g [B_g^T sigma_g + p_g (b - B_g,vol)], p_g = tr(sigma_g)/3.
     One pass per Gauss point: its strain, stress update (:func:`_point_update`) and both force
     terms, added to the nodal force in the order of the two-pass form (same rounding).
+    Compiled without reference counting (it allocates nothing): the row views it takes per
+    element and Gauss point would otherwise each cost an atomic increment and decrement.
 
     stress, strain : (n_hex, 8, 6); epv : (n_hex, 8).
     """

@@ -10,12 +10,13 @@ from geosim.mesh.structured import box_hex8
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs two Numba threads")
+@pytest.mark.parametrize("integration", ["one_point", "full"])
 @pytest.mark.parametrize("kind", ["elastic", "mohr_coulomb"])
-def test_one_and_two_threads_agree_bitwise(kind):
+def test_one_and_two_threads_agree_bitwise(kind, integration):
     mesh = box_hex8((20, 20, 11), (2.0, 2.0, 1.1))
     assert len(mesh.hex8) >= PARALLEL_MIN_ELEMENTS  # the parallel path is taken
     mat = Material(E=50e6, nu=0.3, kind=kind, c=5e3, phi=30.0, psi=10.0)
-    model = build_model(mesh, [mat])
+    model = build_model(mesh, [mat], integration=integration)
     u = np.random.default_rng(7).normal(0, 1e-3, (mesh.n_nodes, 3))
     out = []
     before = numba.get_num_threads()
