@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from geosim.dem import DESolver, box_walls, make_state
+from geosim.dem import DESolver, box_walls, make_state, unbalanced_force
 from geosim.packing.sample import Sample, _materials, _wall_stress
 
 log = logging.getLogger(__name__)
@@ -85,10 +85,33 @@ def _wall_stiffness(solver) -> np.ndarray:
     return out
 
 
+def _servo(walls, solver, ids, target, k_w, integ, size, cap) -> None:
+    """Set the velocity of walls ``ids`` so their stress tends to ``target`` (PI servo)."""
+    fw = np.abs(np.einsum("ij,ij->i", walls.out_force, walls.normal))
+    area = np.array([size[1] * size[2]] * 2 + [size[0] * size[2]] * 2
+                    + [size[0] * size[1]] * 2)
+    for w in ids:
+        if k_w[w] > 0:
+            err = (target * area[w] - fw[w]) / k_w[w]
+            integ[w] = max(min(integ[w] + 0.02 * err, cap), -cap)
+            dx = 0.5 * err + integ[w]
+        else:
+            dx = 0.1 * cap
+        dx = max(min(dx, cap), -cap)
+        walls.velocity[w] = walls.normal[w] * dx / solver.dt
+
+
 def run_triaxial(sample: Sample, confinement: float, axial_strain: float = 0.1,
                  strain_rate: float = 0.05, micro: dict | None = None,
-                 record_every: int = 100, damping: float | None = None) -> TriaxialResult:
+                 record_every: int = 10, damping: float | None = None,
+                 iso_tol: float = 0.01, iso_max_steps: int = 40_000) -> TriaxialResult:
     """Strain-controlled triaxial compression of ``sample`` at lateral stress σ3.
+
+    Two stages. *Isotropic*: all six walls are servo-controlled to σ3 until every axis
+    carries σ3 within ``iso_tol`` and the unbalanced-force ratio is below 0.01 (a sample
+    compacted with other micro-parameters, or with its mean stress only servo-controlled,
+    starts off σ3 or anisotropic). *Shear*: the lateral walls hold σ3, the axial walls
+    approach at ε̇; strains are measured from the end of the isotropic stage.
 
     Parameters
     ----------
@@ -106,6 +129,11 @@ def run_triaxial(sample: Sample, confinement: float, axial_strain: float = 0.1,
         Steps between recorded points.
     damping : float, optional
         Cundall damping (default: the sample spec's).
+    iso_tol : float
+        Relative tolerance on each axis's stress at the end of the isotropic stage.
+    iso_max_steps : int
+        Step budget of the isotropic stage (the shear starts anyway when it runs out; the
+        residual deviator is then subtracted from E50's secant).
     """
     t0 = time.perf_counter()
     spec = sample.spec
@@ -118,13 +146,33 @@ def run_triaxial(sample: Sample, confinement: float, axial_strain: float = 0.1,
     walls = box_walls(np.zeros(3), np.full(3, sample.edge), material=1)
     solver = DESolver(state, mats, walls, gravity=(0.0, 0.0, 0.0), sort_every=0,
                       safety=0.5)
+    k_w = np.zeros(walls.n)
+    integ = np.zeros(walls.n)
+    cap = 1e-3 * sample.radius.mean()
+    # isotropic stage: six walls to sigma_3
+    iso_steps = 0
+    while iso_steps < iso_max_steps:
+        solver.update_neighbours()
+        solver.compute_forces()
+        lo, hi = _box(walls)
+        size = hi - lo
+        if iso_steps % 20 == 0:
+            k_w = _wall_stiffness(solver)
+        if iso_steps % 50 == 49:
+            sig = _wall_stress(walls, size)
+            unb = unbalanced_force(state, mats, solver.nl, walls, (0.0, 0.0, 0.0))
+            if np.all(np.abs(sig - confinement) < iso_tol * confinement) and unb < 0.01:
+                break
+        _servo(walls, solver, range(6), confinement, k_w, integ, size, cap)
+        solver.advance()
+        iso_steps += 1
+    walls.velocity[:] = 0.0
+    integ[:] = 0.0
     lo, hi = _box(walls)
     size0 = hi - lo
     v0 = float(np.prod(size0))
     n_steps = int(math.ceil(axial_strain / (strain_rate * solver.dt)))
     lateral = [0, 1, 2, 3]
-    k_w = np.zeros(walls.n)
-    integ = np.zeros(walls.n)
     rec = []
     for k in range(n_steps + 1):
         solver.update_neighbours()
@@ -137,41 +185,78 @@ def run_triaxial(sample: Sample, confinement: float, axial_strain: float = 0.1,
         if k % record_every == 0 or k == n_steps:
             rec.append((1.0 - size[2] / size0[2], 1.0 - float(np.prod(size)) / v0,
                         sig[2] - 0.5 * (sig[0] + sig[1]), 0.5 * (sig[0] + sig[1])))
-        # servo of the lateral walls (move along the inward normal)
-        fw = np.abs(np.einsum("ij,ij->i", walls.out_force, walls.normal))
-        area = np.array([size[1] * size[2]] * 2 + [size[0] * size[2]] * 2)
-        cap = 1e-3 * sample.radius.mean()
-        for w in lateral:
-            if k_w[w] > 0:
-                err = (confinement * area[w] - fw[w]) / k_w[w]
-                integ[w] = max(min(integ[w] + 0.02 * err, cap), -cap)
-                dx = 0.5 * err + integ[w]
-            else:
-                dx = 0.1 * cap
-            dx = max(min(dx, cap), -cap)
-            walls.velocity[w] = walls.normal[w] * dx / solver.dt
+        _servo(walls, solver, lateral, confinement, k_w, integ, size, cap)
         v_ax = 0.5 * strain_rate * size0[2]
         walls.velocity[4] = walls.normal[4] * v_ax
         walls.velocity[5] = walls.normal[5] * v_ax
         solver.advance()
     ea, ev, q, lat = (np.array(c) for c in zip(*rec, strict=True))
-    return _figures(ea, ev, q, lat, confinement, n_steps + 1, time.perf_counter() - t0)
+    log.info("triaxial: isotropic stage %d steps, shear %d steps (dt %.3g s)", iso_steps,
+             n_steps + 1, solver.dt)
+    return _figures(ea, ev, q, lat, confinement, iso_steps + n_steps + 1,
+                    time.perf_counter() - t0)
+
+
+#: Axial-strain window of the moving average applied before reading the peak and E50.
+SMOOTH_STRAIN = 1e-4
+
+
+def smooth(ea: np.ndarray, y: np.ndarray, window: float = SMOOTH_STRAIN) -> np.ndarray:
+    """Moving average of ``y`` over an axial-strain window (points assumed evenly spaced)."""
+    if ea.size < 3 or ea[-1] <= ea[0]:
+        return y.copy()
+    de = (ea[-1] - ea[0]) / (ea.size - 1)
+    m = max(1, int(round(window / de)))
+    if m <= 1:
+        return y.copy()
+    kern = np.ones(m) / m
+    pad = np.concatenate([np.full(m // 2, y[0]), y, np.full(m - 1 - m // 2, y[-1])])
+    return np.convolve(pad, kern, mode="valid")
+
+
+def secant_e50(ea: np.ndarray, q: np.ndarray, q_peak: float, i_peak: int,
+               band: tuple[float, float] = (0.25, 0.75)) -> float:
+    """Secant modulus at half the peak, from a fit of the first rise of the curve.
+
+    ``q0 = q[0]`` is the deviator left by the isotropic stage (≈ 0). The points before the
+    first crossing of ``q0 + band[1]·(q_peak − q0)`` whose deviator lies in the band are
+    fitted by a cubic ``ε_a(q)``; ε50 is its value at ``q50 = q0 + (q_peak − q0)/2``
+    and ``E50 = (q50 − q0)/ε50``. Every point of the band weighs in (one crossing of q50 on
+    a noisy curve does not), and the cubic follows the curvature of the rise, where a
+    straight line through the band would misplace ε50 (by 8 % on a hyperbola). Falls back
+    on the first crossing of q50 when the band holds fewer than 6 points.
+    """
+    q0 = float(q[0])
+    dq = q_peak - q0
+    if not dq > 0:
+        return float("nan")
+    up = q[: i_peak + 1] >= q0 + band[1] * dq
+    stop = int(np.argmax(up)) if up.any() else i_peak
+    sel = np.arange(stop + 1)
+    sel = sel[(q[sel] >= q0 + band[0] * dq) & (q[sel] <= q0 + band[1] * dq)]
+    q50 = q0 + 0.5 * dq
+    if sel.size >= 6 and np.ptp(q[sel]) > 0:
+        x = (q[sel] - q50) / dq
+        c = np.polyfit(x, ea[sel], 3)
+        e50 = float(c[-1])  # the cubic at x = 0, i.e. q = q50
+        if e50 > 0:
+            return (q50 - q0) / e50
+    j = int(np.argmax(q >= q50))
+    if j == 0:
+        return float("nan")
+    e_half = ea[j - 1] + (q50 - q[j - 1]) * (ea[j] - ea[j - 1]) / (q[j] - q[j - 1])
+    return (q50 - q0) / e_half if e_half > 0 else float("nan")
 
 
 def _figures(ea, ev, q, lat, s3, steps, wall) -> TriaxialResult:
-    ip = int(np.argmax(q))
-    qp = float(q[ip])
-    s3p = float(lat[ip])  # the lateral stress actually held at the peak
+    qs = smooth(ea, q)
+    ip = int(np.argmax(qs))
+    qp = float(qs[ip])
+    s3p = float(smooth(ea, lat)[ip])  # the lateral stress actually held at the peak
     phi = math.degrees(math.asin(qp / (qp + 2 * s3p))) if qp > 0 else 0.0
-    # secant modulus at half the peak: first crossing of q = qp/2
-    half = 0.5 * qp
-    j = int(np.argmax(q >= half))
-    if j == 0:
-        e50 = float("nan")
-    else:
-        e_half = ea[j - 1] + (half - q[j - 1]) * (ea[j] - ea[j - 1]) / (q[j] - q[j - 1])
-        e50 = half / e_half
-    early = q <= 0.25 * qp
+    e50 = secant_e50(ea, q, qp, ip)
+    j = int(np.argmax(qs >= 0.5 * qp))
+    early = qs <= 0.25 * qp
     early[0] = True
     if np.count_nonzero(early) >= 3 and np.ptp(ea[early]) > 0:
         slope = np.polyfit(ea[early], ev[early], 1)[0]

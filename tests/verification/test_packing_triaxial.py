@@ -48,3 +48,34 @@ def test_deviator_and_figures_are_physical(test_run):
     # near-isotropic start: the sample's servo controls the mean stress only, so a small
     # sample starts with some anisotropy
     assert abs(r.deviator[0]) < 0.2 * 100e3
+
+
+def test_secant_e50_of_a_noisy_hyperbola():
+    # q = eps/(1/E0 + eps/q_ult) rises to its peak q_p at the end of the curve; its secant
+    # at half the peak, q50 = q_p/2, is E0 (1 - q50/q_ult)
+    from geosim.packing.triaxial import secant_e50, smooth
+
+    e0, q_ult = 300e6, 250e3
+    ea = np.linspace(0.0, 0.03, 3001)
+    q = ea / (1 / e0 + ea / q_ult)
+    rng = np.random.default_rng(0)
+    noisy = q + rng.normal(0.0, 3e3, ea.size)  # +- 3 kPa of wall-force noise
+    qs = smooth(ea, noisy)
+    ip = int(np.argmax(qs))
+    q50 = 0.5 * q[-1]
+    exact = e0 * (1 - q50 / q_ult)
+    assert secant_e50(ea, q, q[-1], ea.size - 1) == pytest.approx(exact, rel=0.03)
+    assert secant_e50(ea, noisy, qs[ip], ip) == pytest.approx(exact, rel=0.06)
+
+
+def test_isotropic_stage_makes_e50_follow_kn():
+    # the sample is compacted at k_n = 0.75 GPa; a test at 3 k_n starts from sigma_3 on all
+    # six walls (isotropic stage), so its deviator starts at ~0 and E50 grows with k_n
+    s = make_sample(SampleSpec(n_spheres=300, radius_mean=0.05, radius_spread=0.2,
+                               porosity=0.45, stress=100e3, seed=3))
+    r1 = run_triaxial(s, 100e3, axial_strain=0.006, strain_rate=0.2)
+    r3 = run_triaxial(s, 100e3, axial_strain=0.006, strain_rate=0.2, micro={"kn": 2.25e9})
+    for r in (r1, r3):
+        assert abs(r.deviator[0]) < 0.02 * 100e3
+        assert abs(r.lateral[0] - 100e3) < 0.02 * 100e3
+    assert 1.5 < r3.e50 / r1.e50 < 3.3, (r1.e50, r3.e50)
