@@ -154,8 +154,19 @@ def plot_fit(result: TriaxialResult, target, path, title: str = "") -> None:
         a1.plot([0.0, 100 * e_peak], [q0 / 1e3, result.q_peak / 1e3], ":", color="k",
                 lw=1, label=f"secant E50 = {result.e50 / 1e6:.0f} MPa")
     a1.axhline(result.q_peak / 1e3, color="0.6", lw=0.8)
+    if np.isfinite(result.e50) and result.e50 > 0:
+        # zoom on the first rise, where E50 is read
+        e_zoom = 3.0 * 0.5 * (result.q_peak - float(result.deviator[0])) / result.e50
+        z = ea <= e_zoom
+        ins = a1.inset_axes([0.45, 0.12, 0.5, 0.4])
+        ins.plot(100 * ea[z], result.deviator[z] / 1e3)
+        ins.plot(100 * ea[z], q_mc[z] / 1e3, "--")
+        ins.plot([0.0, 100 * e_peak], [q0 / 1e3, result.q_peak / 1e3], ":", color="k", lw=1)
+        ins.set_xlim(0.0, 100 * e_zoom)
+        ins.tick_params(labelsize=7)
+        ins.set_title("first rise (ε_a %)", fontsize=7)
     a1.set_ylabel("deviator stress q = σ1 − σ3 (kPa)")
-    a1.legend()
+    a1.legend(loc="upper left", fontsize=8)
     a1.set_title(title or f"triaxial, σ3 = {result.confinement / 1e3:g} kPa: "
                  f"φ_peak {result.phi_peak:.1f}°, E50 {result.e50 / 1e6:.0f} MPa")
     a2.plot(100 * ea, 100 * result.volumetric_strain, label="DE packing")
