@@ -186,7 +186,10 @@ def calibrate_command(scene: str | Path | None, output_dir: str | Path,
     """``geosim calibrate SCENE -o DIR``: triaxial tests and the micro-parameter search.
 
     Writes ``DIR/triaxial_fit.png`` (best DE curve over the Mohr–Coulomb target) and
-    returns a summary: ``n_spheres``, ``porosity``, ``coordination`` (sample), ``time_s``,
+    returns a summary: ``n_spheres``, ``porosity``, ``coordination``, ``seed`` and
+    ``sample_kn`` (the sample, compacted with the starting k_n; every test first brings it
+    back to σ3 with its own k_n), ``confinement``, ``axial_strain``, ``strain_rate``,
+    ``time_s``,
     ``best`` (micro-parameters), ``phi_peak``, ``e50``, ``poisson``, ``target`` figures,
     ``converged``, ``tests`` (one dict per triaxial run), ``plot``.
     """
@@ -199,9 +202,10 @@ def calibrate_command(scene: str | Path | None, output_dir: str | Path,
         raise ConfigError("must be a triaxial scene to calibrate", "kind", sc.kind)
     spec, stage, target = triaxial_sample_spec(sc)
     sample = make_sample(spec)
-    cal, best = calibrate(sample, target, stage.confinement,
-                          axial_strain=axial_strain or stage.axial_strain,
-                          strain_rate=strain_rate or stage.strain_rate, max_iter=max_iter)
+    axial_strain = axial_strain or stage.axial_strain
+    strain_rate = strain_rate or stage.strain_rate
+    cal, best = calibrate(sample, target, stage.confinement, axial_strain=axial_strain,
+                          strain_rate=strain_rate, max_iter=max_iter)
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
     r = cal.results[best]
@@ -209,7 +213,10 @@ def calibrate_command(scene: str | Path | None, output_dir: str | Path,
     plot_fit(r, target, plot)
     summary = {
         "n_spheres": sample.n, "porosity": sample.porosity,
-        "coordination": sample.coordination, "time_s": time.perf_counter() - t0,
+        "coordination": sample.coordination, "seed": spec.seed,
+        "sample_kn": spec.kn, "confinement": stage.confinement,
+        "axial_strain": axial_strain, "strain_rate": strain_rate,
+        "time_s": time.perf_counter() - t0,
         "best": cal.micro[best], "phi_peak": r.phi_peak, "e50": r.e50,
         "poisson": r.poisson, "dilatancy": r.dilatancy, "converged": cal.converged,
         "target": {"young": target.young, "poisson": target.poisson,
