@@ -11,6 +11,10 @@ import pytest
 from geosim.packing.sample import SampleSpec, make_sample
 from geosim.packing.triaxial import mohr_coulomb_curve, run_triaxial
 
+#: The calibration of workflows/triaxial.toml against its Table II soil (docs/packing.md).
+CALIBRATED = {"kn": 3.9e9, "ks_kn": 0.02, "friction": 40.0, "rolling_stiffness": 0.0,
+              "rolling_plastic": 0.0}
+
 
 def test_mohr_coulomb_reference_curve():
     # sigma1 = sigma3 Kp, Kp = (1 + sin phi)/(1 - sin phi) = 3 at phi = 30 deg: q_f = 200 kPa
@@ -79,3 +83,19 @@ def test_isotropic_stage_makes_e50_follow_kn():
         assert abs(r.deviator[0]) < 0.02 * 100e3
         assert abs(r.lateral[0] - 100e3) < 0.02 * 100e3
     assert 1.5 < r3.e50 / r1.e50 < 3.3, (r1.e50, r3.e50)
+
+
+@pytest.mark.slow
+def test_calibrated_parameters_meet_the_issue_targets():
+    # workflows/triaxial.toml's sample (2000 spheres, n = 0.40, seed 7, compacted with
+    # Table III) sheared with the calibrated k_n and mu (docs/packing.md, "Triaxial
+    # calibration"): phi_peak within 2 deg of 30 deg, E50 within 10 % of 150 MPa. The peak
+    # of this sample is at 1.5 % of axial strain, so 2 % suffices (45 s of CPU).
+    from geosim.packing.commands import triaxial_sample_spec
+    from geosim.scene.load import load_scene
+
+    spec, stage, target = triaxial_sample_spec(load_scene("workflows/triaxial.toml"))
+    r = run_triaxial(make_sample(spec), stage.confinement, axial_strain=0.02,
+                     strain_rate=stage.strain_rate, micro=CALIBRATED)
+    assert abs(r.phi_peak - target.friction) <= 2.0, r.phi_peak
+    assert abs(r.e50 / target.young - 1.0) <= 0.10, r.e50
