@@ -235,6 +235,11 @@ def _check_tunnel_stages(scene: TunnelScene) -> None:
             _fail(f"{what} (already done in stages[{seen[st.kind]}])", f"{path}.kind", st.kind)
         if st.kind == "line" and "excavate" not in seen:
             _fail("cannot line the tunnel before the core is excavated", f"{path}.kind", st.kind)
+        if st.kind == "line":
+            exc = scene.stages[seen["excavate"]]
+            if exc.method in ("wished_in_place", "lining_contraction"):
+                _fail(f"lines the tunnel again (stages[{seen['excavate']}], method = "
+                      f"'{exc.method}', installed the lining)", f"{path}.kind", st.kind)
         if st.kind == "void":
             if scene.de_zone is None or not scene.de_zone.enabled:
                 _fail("needs a DE zone (de_zone is missing or disabled)", f"{path}.kind", st.kind)

@@ -242,7 +242,14 @@ class ExcavateStage(_Stage):
     """Remove the tunnel core; the wall relaxes to the target set by ``method``."""
 
     kind: Literal["excavate"]
-    method: Literal["relax", "contraction", "stress_release", "wished_in_place"] = "relax"
+    method: Literal["relax", "contraction", "stress_release", "wished_in_place",
+                    "lining_contraction"] = Field(
+        "relax", description="how the wall moves: 'relax' (staged release of the core's "
+        "support until the volume loss is reached), 'contraction' (the unlined wall moved "
+        "radially by the volume loss), 'stress_release' (keep 1 - release of the support), "
+        "'wished_in_place' (lining installed as the core goes), 'lining_contraction' "
+        "(lining installed as the core goes, then shrunk by the volume loss, as PLAXIS's "
+        "contraction; no 'line' stage after it)")
     volume_loss: Fraction = Field(0.01, description="fraction of the tunnel area (0.01 is 1 %)")
     release: Annotated[float, Field(gt=0, le=1)] = Field(
         1.0, description="stress-release fraction for method = 'stress_release'"

@@ -10,7 +10,10 @@ Stages, each run to equilibrium by :class:`~geosim.solver.loop.CoupledLoop`:
              is held there) or equilibrium comes first (the results say how far it got);
              ``contraction`` prescribes the uniform radial contraction of the target;
              ``stress_release`` keeps (1 − release) of the core's support on the wall;
-             ``wished_in_place`` installs the lining as the core goes.
+             ``wished_in_place`` installs the lining as the core goes;
+             ``lining_contraction`` installs it as the core goes and shrinks it by the
+             volume loss (PLAXIS's contraction: the lining is stress-free at a ring
+             smaller than the opening by the target area, and pulls the ground after it).
 ``line``     the Belytschko–Tsay lining is switched on, stress-free at the wall's
              current displacement.
 
@@ -151,11 +154,13 @@ def _loop(tm: TunnelModel) -> CoupledLoop:
 
 
 def _run(tm: TunnelModel, loop: CoupledLoop, stage, progress, stop=None,
-         check_every: int = 50) -> StageResult:
+         check_every: int = 50, min_steps: int = 20) -> StageResult:
     s = tm.scene.solver
     loop.ke_floor = tm.ke_peak
-    res = loop.run(s.force_tolerance, s.energy_tolerance, stage.max_steps or s.max_steps,
-                   check_every=check_every, progress=progress, stop=stop,
+    max_steps = stage.max_steps or s.max_steps
+    res = loop.run(s.force_tolerance, s.energy_tolerance, max_steps,
+                   check_every=check_every, min_steps=min(min_steps, max_steps),
+                   progress=progress, stop=stop,
                    de_force_tol=s.de_force_tolerance if tm.de is not None else None)
     tm.ke_peak = max(tm.ke_peak, loop.ke_peak_seen)
     return res
@@ -285,6 +290,51 @@ def activate_lining(tm: TunnelModel, mask=None) -> None:
     set_shell_reference(model, state, mask)
 
 
+#: Excavation methods that install the lining as the core goes (no ``line`` stage after).
+LINING_METHODS = ("wished_in_place", "lining_contraction")
+
+
+def contract_lining(tm: TunnelModel, ref0: np.ndarray, volume_loss: float,
+                    part: float = 1.0) -> None:
+    """Make the installed lining stress-free on a ring whose area is (1 − volume_loss)
+    of the opening's: its reference displacements are moved radially inwards by
+    ``δ = r (1 − √(1 − volume_loss))``, so that at the wall's present position it is
+    stretched by the hoop strain δ/r and pulls the ground in until the ring and the
+    ground balance (a uniform radial shift of a faceted ring strains it in the hoop
+    direction only: no bending, no axial strain). The volume loss reached is then
+    smaller than the contraction by what the ground's pressure keeps the ring from
+    shrinking, which for a lining much stiffer than its ground is little. ``part`` (0–1]
+    of the contraction is applied, on ``ref0``, the lining's reference at activation."""
+    s = tm.fe.model.shell
+    r = tm.scene.tunnel.diameter / 2
+    delta = r * (1.0 - math.sqrt(1.0 - volume_loss))
+    x = tm.mesh.nodes[s.conn]  # (n_shell, 4, 3)
+    radial = np.stack([x[..., 0], np.zeros(x.shape[:2]), x[..., 2] + tm.scene.tunnel.axis_depth],
+                      axis=-1)
+    radial /= np.linalg.norm(radial, axis=-1, keepdims=True)
+    tm.fe.state.shell_ref[:, :, :3] = ref0[:, :, :3] - part * delta * radial
+
+
+#: ``lining_contraction`` shrinks the lining steadily over this many steps, then runs
+#: to equilibrium: a quasi-static path for a yielding ground (docs/validation.md)
+CONTRACTION_RAMP_STEPS = 5000
+
+
+def _contract(tm: TunnelModel, loop: CoupledLoop, stage, progress, follow_wall) -> StageResult:
+    """Shrink the installed lining by the stage's volume loss over
+    :data:`CONTRACTION_RAMP_STEPS` steps, then run on to equilibrium (one result)."""
+    ref0 = tm.fe.state.shell_ref.copy()
+    n, every = CONTRACTION_RAMP_STEPS, 10
+
+    def ramp(k, r, e):
+        # the part for the next ``every`` steps: all of it from step n - every on
+        contract_lining(tm, ref0, stage.volume_loss, min(1.0, (k + every) / n))
+        return follow_wall(k, r, e)
+
+    contract_lining(tm, ref0, stage.volume_loss, min(1.0, every / n))
+    return _run(tm, loop, stage, progress, ramp, check_every=every, min_steps=n)
+
+
 #: Support fractions released one after the other by ``relax`` (each to equilibrium)
 #: until the volume loss reaches its target.
 RELEASE_LEVELS = (0.5, 0.8, 0.9, 0.95, 1.0)
@@ -314,7 +364,7 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
     bc = boundary_conditions(tm, gravity)
     notes = {"method": stage.method, "volume_loss_target": stage.volume_loss}
     wall = np.unique(np.concatenate(tm.wall_rings))
-    if stage.method == "wished_in_place":
+    if stage.method in LINING_METHODS:
         activate_lining(tm)
     support = np.zeros((model.n_nodes, 3))
     if stage.method in ("stress_release", "relax"):
@@ -338,7 +388,7 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
     if tm.de is not None:
         from geosim.stages.coupled import de_wall_followers, follow, set_facets
 
-        set_facets(tm, tm.de, keep_core=stage.method != "wished_in_place")
+        set_facets(tm, tm.de, keep_core=stage.method not in LINING_METHODS)
         followers = de_wall_followers(tm)
         follow(bc, state, *followers)
     tm.fe.bc = bc
@@ -349,6 +399,10 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
             follow(bc, state, *followers)
         return False
 
+    if stage.method == "lining_contraction":
+        runs = [_contract(tm, loop, stage, progress, stop)]
+        notes["volume_loss_reached"] = volume_loss(tm)
+        return StageRecord(stage.name or "excavate", "excavate", runs[0], notes)
     if stage.method != "relax" or stage.volume_loss <= 0:
         res = _run(tm, loop, stage, progress, stop)
         notes["volume_loss_reached"] = volume_loss(tm)

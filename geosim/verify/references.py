@@ -129,3 +129,26 @@ def lined_tunnel(p_v: float, k: float, radius: float, young: float, poisson: flo
     f_star = young * R**3 * (1 - lining_poisson**2) / (
         lining_young * thickness**3 / 12 * (1 - poisson**2))
     return LinedTunnel(thrust, moment, shear, w, float(c_star), float(f_star))
+
+
+def contracted_ring(radius: float, young: float, poisson: float, lining_young: float,
+                    lining_poisson: float, thickness: float, volume_loss: float) -> dict:
+    """What shrinking a bonded lining by ``volume_loss`` adds to it, in elastic ground.
+
+    Plane strain, axisymmetric (n = 0): the ring is made stress-free at a radius smaller
+    by ``δ = R (1 − √(1 − volume_loss))`` (a hoop eigenstrain −δ/R, no bending). With the
+    ring's radial displacement w (outwards positive), its thrust changes by
+    ``ΔN = −EA (w + δ)/R`` (EA = E_l t/(1 − ν_l²), compression positive) and the ground's
+    pressure on it by ``Δp = 2G w/R`` (the hole's u_r = p R/(2G)); the ring's equilibrium
+    ``ΔN = Δp R`` gives ``w = −EA δ/(EA + 2G R)``. Superposed on the wished-in-place
+    forces (:func:`lined_tunnel`): the moments are unchanged, the thrust gains ΔN (< 0).
+
+    Returns ``{"delta", "w", "thrust_change", "volume_loss_reached"}`` (m, m, N/m, −): the
+    last is the ring's own area change, ``1 − (1 + w/R)²``.
+    """
+    ea = lining_young * thickness / (1.0 - lining_poisson**2)
+    g = young / (2.0 * (1.0 + poisson))
+    delta = radius * (1.0 - np.sqrt(1.0 - volume_loss))
+    w = -ea * delta / (ea + 2.0 * g * radius)
+    return {"delta": float(delta), "w": float(w), "thrust_change": float(2.0 * g * w),
+            "volume_loss_reached": float(1.0 - (1.0 + w / radius) ** 2)}

@@ -77,6 +77,8 @@ CASES = [
      ["stages[1].volume_loss", "must be >= 0", "-0.01"]),
     ("lining thicker than the radius", lambda d: _set(d, ["tunnel", "lining", "thickness"], 2.5),
      ["tunnel.lining.thickness", "smaller than the tunnel radius", "2.5"]),
+    ("lining installed twice", lambda d: _set(d, ["stages", 1, "method"], "lining_contraction"),
+     ["stages[2].kind", "lines the tunnel again", "'lining_contraction'"]),
     ("core removed twice", lambda d: d["stages"].insert(2, {"kind": "excavate"}),
      ["stages[2].kind", "removes the tunnel core again"]),
     ("porosity out of range", lambda d: _set(d, ["de_zone", "porosity"], 0.9),
