@@ -217,8 +217,9 @@ def solid_volume_in_box(pos, radius, active, lo, hi, n_sub):
 @njit(cache=True)
 def elastic_energy(pos, radius, material, young, ratio, tanf, beta, eta, pair_i, pair_j,
                    hist_s, hist_r, with_rolling, wall_sphere, wall_id, n_wc, wall_point,
-                   wall_normal, wall_mat, wall_hist_s):
-    """Stored spring energy ``Σ ½K_nδ² + |f_s|²/(2K_s) + |m_r|²/(2k_r)`` (J)."""
+                   wall_normal, wall_mat, wall_hist_s, wall_hist_r):
+    """Stored spring energy ``Σ ½K_nδ² + |f_s|²/(2K_s) + |m_r|²/(2k_r)`` (J), over the
+    sphere pairs and the wall contacts."""
     e = 0.0
     for p in range(pair_i.shape[0]):
         i = pair_i[p]
@@ -236,9 +237,12 @@ def elastic_energy(pos, radius, material, young, ratio, tanf, beta, eta, pair_i,
         w = wall_id[p]
         delta = _wall_overlap(pos, radius, i, wall_point, wall_normal, w)
         if delta > 0.0:
-            k_n, k_s, _t, _k, _e = pair_parameters(radius[i], material[i], radius[i],
-                                                   wall_mat[w], young, ratio, tanf, beta, eta)
+            k_n, k_s, _t, k_r, _e = pair_parameters(radius[i], material[i], radius[i],
+                                                    wall_mat[w], young, ratio, tanf, beta, eta)
             e += 0.5 * k_n * delta * delta
             e += 0.5 * (wall_hist_s[p, 0] ** 2 + wall_hist_s[p, 1] ** 2
                         + wall_hist_s[p, 2] ** 2) / k_s
+            if with_rolling and k_r > 0.0:
+                e += 0.5 * (wall_hist_r[p, 0] ** 2 + wall_hist_r[p, 1] ** 2
+                            + wall_hist_r[p, 2] ** 2) / k_r
     return e

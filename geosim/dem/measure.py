@@ -31,10 +31,12 @@ def elastic_energy(state: DEState, materials: Materials, nl: NeighbourList,
     """Energy stored in the normal, shear and rolling springs (J)."""
     m = materials
     ws, wi, nwc, wp, wn, wm, whs = _wall_args(nl, walls)
+    whr = nl.wall_hist_r if nwc else nl.wall_hist_r[:0]
     return float(K.elastic_energy(state.pos, state.radius, state.material, m.young,
                                   m.stiffness_ratio, m.tan_friction, m.rolling_stiffness,
                                   m.rolling_plastic, nl.pair_i, nl.pair_j, nl.hist_s,
-                                  nl.hist_r, nl.with_rolling, ws, wi, nwc, wp, wn, wm, whs))
+                                  nl.hist_r, nl.with_rolling, ws, wi, nwc, wp, wn, wm, whs,
+                                  whr))
 
 
 def unbalanced_force(state: DEState, materials: Materials, nl: NeighbourList,
