@@ -6,12 +6,17 @@ import math
 
 from numba import njit, prange
 
-from geosim.dem.law import linear_contact_values, pair_parameters
+from geosim.dem.law import (
+    linear_contact_values,
+    pair_parameters,
+    rolling_half_increment,
+    shear_half_increment,
+)
 
 
 @njit(cache=True)
 def _pair_range(q0, q1, idx, use_idx, j_lo, j_hi, pos, vel, angvel, radius, material, young,
-                ratio, tanf, beta, eta, pair_i, pair_j, hist_s, hist_r, with_rolling, dt,
+                ratio, tanf, beta, eta, pair_i, pair_j, hist_s, hist_r, with_rolling, trapezoid, dt,
                 out_force, out_torque):
     """Geometry (eq. 5), law (eqs. 4–12) and scatter (eq. 13) of pairs ``q0 ≤ q < q1``.
 
@@ -50,15 +55,46 @@ def _pair_range(q0, q1, idx, use_idx, j_lo, j_hi, pos, vel, angvel, radius, mate
         delta = rs - d
         a_i = r_i - 0.5 * delta
         a_j = r_j - 0.5 * delta
+        dvx = vel[j, 0] - vel[i, 0]
+        dvy = vel[j, 1] - vel[i, 1]
+        dvz = vel[j, 2] - vel[i, 2]
+        wix = angvel[i, 0]
+        wiy = angvel[i, 1]
+        wiz = angvel[i, 2]
+        wjx = angvel[j, 0]
+        wjy = angvel[j, 1]
+        wjz = angvel[j, 2]
         k_n, k_s, tan_phi, k_r, eta_r = pair_parameters(r_i, material[i], r_j, material[j],
                                                         young, ratio, tanf, beta, eta)
         pr = p if with_rolling else 0
+        hsx = hist_s[p, 0]
+        hsy = hist_s[p, 1]
+        hsz = hist_s[p, 2]
+        hrx = hist_r[pr, 0]
+        hry = hist_r[pr, 1]
+        hrz = hist_r[pr, 2]
+        share = 1.0
+        if trapezoid:
+            # the geometry of the step before (positions x - v dt), to first order in the
+            # displacement: normal n - dt P_n dv / d, overlap δ + dt dv·n
+            dvn = dvx * nx + dvy * ny + dvz * nz
+            c = dt * inv
+            ox = nx - c * (dvx - dvn * nx)
+            oy = ny - c * (dvy - dvn * ny)
+            oz = nz - c * (dvz - dvn * nz)
+            b_i = a_i - 0.5 * dt * dvn
+            b_j = a_j - 0.5 * dt * dvn
+            hsx, hsy, hsz = shear_half_increment(ox, oy, oz, b_i, b_j, dvx, dvy, dvz, wix,
+                                                 wiy, wiz, wjx, wjy, wjz, k_s, dt, hsx, hsy,
+                                                 hsz)
+            if with_rolling and k_r > 0.0:
+                hrx, hry, hrz = rolling_half_increment(ox, oy, oz, wix, wiy, wiz, wjx, wjy,
+                                                       wjz, k_r, dt, hrx, hry, hrz)
+            share = 0.5
         fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact_values(
-            nx, ny, nz, delta, a_i, a_j,
-            vel[j, 0] - vel[i, 0], vel[j, 1] - vel[i, 1], vel[j, 2] - vel[i, 2],
-            angvel[i, 0], angvel[i, 1], angvel[i, 2], angvel[j, 0], angvel[j, 1], angvel[j, 2],
-            k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s[p, 0], hist_s[p, 1], hist_s[p, 2],
-            hist_r[pr, 0], hist_r[pr, 1], hist_r[pr, 2], with_rolling)
+            nx, ny, nz, delta, a_i, a_j, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
+            k_n, k_s, tan_phi, k_r, eta_r, dt, hsx, hsy, hsz, hrx, hry, hrz, with_rolling,
+            share)
         hist_s[p, 0] = fsx
         hist_s[p, 1] = fsy
         hist_s[p, 2] = fsz
@@ -89,7 +125,7 @@ def _pair_range(q0, q1, idx, use_idx, j_lo, j_hi, pos, vel, angvel, radius, mate
 
 @njit(cache=True, inline="always")
 def _chunk(c, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-           pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, dt,
+           pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid, dt,
            out_force, out_torque):
     """Pairs of chunk c whose partner lies in chunk c-1, c or c+1."""
     n = pos.shape[0]
@@ -98,21 +134,21 @@ def _chunk(c, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
     j_hi = min(c + 2, n_chunks) * n // n_chunks
     _pair_range(chunk_pair_start[c], chunk_pair_start[c + 1], leftover, False, j_lo, j_hi,
                 pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-                pair_j, hist_s, hist_r, with_rolling, dt, out_force, out_torque)
+                pair_j, hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
 
 
 @njit(cache=True, inline="always")
 def _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-              pair_j, leftover, hist_s, hist_r, with_rolling, dt, out_force, out_torque):
+              pair_j, leftover, hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque):
     _pair_range(0, leftover.shape[0], leftover, True, 0, pos.shape[0], pos, vel, angvel,
                 radius, material, young, ratio, tanf, beta, eta, pair_i, pair_j, hist_s,
-                hist_r, with_rolling, dt, out_force, out_torque)
+                hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
 
 
 @njit(cache=True, parallel=True)
 def sphere_forces_parallel(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
                            pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r,
-                           with_rolling, dt, out_force, out_torque):
+                           with_rolling, trapezoid, dt, out_force, out_torque):
     """Add all sphere–sphere contact forces and torques into ``out_force``/``out_torque``.
 
     Parameters
@@ -144,30 +180,30 @@ def sphere_forces_parallel(pos, vel, angvel, radius, material, young, ratio, tan
         for t in prange(n_here):
             _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
                    beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s,
-                   hist_r, with_rolling, dt, out_force, out_torque)
+                   hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
     _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-              pair_j, leftover, hist_s, hist_r, with_rolling, dt, out_force, out_torque)
+              pair_j, leftover, hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
 
 
 @njit(cache=True)
 def sphere_forces_serial(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
                          pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r,
-                         with_rolling, dt, out_force, out_torque):
+                         with_rolling, trapezoid, dt, out_force, out_torque):
     """Single-thread twin of :func:`sphere_forces_parallel` (same order, same sums)."""
     for colour in range(3):
         n_here = (n_chunks - colour + 2) // 3
         for t in range(n_here):
             _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
                    beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s,
-                   hist_r, with_rolling, dt, out_force, out_torque)
+                   hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
     _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-              pair_j, leftover, hist_s, hist_r, with_rolling, dt, out_force, out_torque)
+              pair_j, leftover, hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
 
 
 @njit(cache=True)
 def wall_range(p0, p1, skip, use_skip, pos, vel, angvel, radius, material, young, ratio, tanf,
                beta, eta, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
-               hist_s, hist_r, with_rolling, dt, out_force, out_torque, out_fc):
+               hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque, out_fc):
     """Sphere–plane contacts ``p0 ≤ p < p1``; the plane acts as a sphere of the same radius.
 
     The normal from the sphere (*i*) to the wall (*j*) is ``-wall_normal``; the overlap is
@@ -201,15 +237,37 @@ def wall_range(p0, p1, skip, use_skip, pos, vel, angvel, radius, material, young
         ny = -wall_normal[w, 1]
         nz = -wall_normal[w, 2]
         a_i = r - 0.5 * delta
+        dvx = wall_vel[w, 0] - vel[i, 0]
+        dvy = wall_vel[w, 1] - vel[i, 1]
+        dvz = wall_vel[w, 2] - vel[i, 2]
+        wix = angvel[i, 0]
+        wiy = angvel[i, 1]
+        wiz = angvel[i, 2]
         k_n, k_s, tan_phi, k_r, eta_r = pair_parameters(r, material[i], r, wall_mat[w], young,
                                                         ratio, tanf, beta, eta)
         pr = p if with_rolling else 0
+        hsx = hist_s[p, 0]
+        hsy = hist_s[p, 1]
+        hsz = hist_s[p, 2]
+        hrx = hist_r[pr, 0]
+        hry = hist_r[pr, 1]
+        hrz = hist_r[pr, 2]
+        share = 1.0
+        if trapezoid:
+            # the step before: the same normal, overlap δ + dt·dv·n (sphere and wall at
+            # x − v·dt)
+            b_i = a_i - 0.5 * dt * (dvx * nx + dvy * ny + dvz * nz)
+            hsx, hsy, hsz = shear_half_increment(nx, ny, nz, b_i, 0.0, dvx, dvy, dvz, wix,
+                                                 wiy, wiz, 0.0, 0.0, 0.0, k_s, dt, hsx, hsy,
+                                                 hsz)
+            if with_rolling and k_r > 0.0:
+                hrx, hry, hrz = rolling_half_increment(nx, ny, nz, wix, wiy, wiz, 0.0, 0.0,
+                                                       0.0, k_r, dt, hrx, hry, hrz)
+            share = 0.5
         fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact_values(
-            nx, ny, nz, delta, a_i, 0.0,
-            wall_vel[w, 0] - vel[i, 0], wall_vel[w, 1] - vel[i, 1], wall_vel[w, 2] - vel[i, 2],
-            angvel[i, 0], angvel[i, 1], angvel[i, 2], 0.0, 0.0, 0.0,
-            k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s[p, 0], hist_s[p, 1], hist_s[p, 2],
-            hist_r[pr, 0], hist_r[pr, 1], hist_r[pr, 2], with_rolling)
+            nx, ny, nz, delta, a_i, 0.0, dvx, dvy, dvz, wix, wiy, wiz, 0.0, 0.0, 0.0,
+            k_n, k_s, tan_phi, k_r, eta_r, dt, hsx, hsy, hsz, hrx, hry, hrz, with_rolling,
+            share)
         hist_s[p, 0] = fsx
         hist_s[p, 1] = fsy
         hist_s[p, 2] = fsz
@@ -245,10 +303,10 @@ def sum_wall_forces(wall_id, n_wc, fc, out_wall_force):
 @njit(cache=True)
 def wall_forces(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
                 wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, n_wc,
-                hist_s, hist_r, with_rolling, dt, out_force, out_torque, fc, out_wall_force):
+                hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque, fc, out_wall_force):
     """Add every sphere–plane contact force (:func:`wall_range`); ``out_wall_force``
     (n_w, 3) receives the force on each wall; ``fc`` (n_wc, 3) is scratch."""
     wall_range(0, n_wc, wall_sphere, False, pos, vel, angvel, radius, material, young, ratio,
                tanf, beta, eta, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere,
-               wall_id, hist_s, hist_r, with_rolling, dt, out_force, out_torque, fc)
+               wall_id, hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque, fc)
     sum_wall_forces(wall_id, n_wc, fc, out_wall_force)

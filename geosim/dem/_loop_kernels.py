@@ -38,12 +38,12 @@ LOOP_NONFINITE = 2
 def _finish(i0, i1, w0, w1, skip, use_skip, pos, vel, angvel, force, torque, radius, mass,
             inertia, material, active, young, ratio, tanf, beta, eta, damping, wall_point,
             wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, wall_hist_s, wall_hist_r,
-            wall_fc, with_rolling, gx, gy, gz, dt, pos_ref):
+            wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref):
     """Wall contacts ``[w0, w1)``, then integration of spheres ``[i0, i1)`` (with
     ``use_skip``, not those with ``skip[i]``). Returns (largest displacement², bad)."""
     wall_range(w0, w1, skip, use_skip, pos, vel, angvel, radius, material, young, ratio, tanf,
                beta, eta, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
-               wall_hist_s, wall_hist_r, with_rolling, dt, force, torque, wall_fc)
+               wall_hist_s, wall_hist_r, with_rolling, trapezoid, dt, force, torque, wall_fc)
     bad = leapfrog_range(i0, i1, skip, use_skip, pos, vel, angvel, force, torque, mass,
                          inertia, material, active, damping, gx, gy, gz, dt)
     return max_disp_range(i0, i1, skip, use_skip, pos, pos_ref, active), bad
@@ -62,7 +62,7 @@ def _finished_by(c, n_chunks):
 def _finish_chunks(lo, hi, chunk_sphere_start, chunk_wall_start, late, pos, vel, angvel,
                    force, torque, radius, mass, inertia, material, active, young, ratio, tanf,
                    beta, eta, damping, wall_point, wall_normal, wall_vel, wall_mat,
-                   wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc, with_rolling,
+                   wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid,
                    gx, gy, gz, dt, pos_ref, out_disp, out_bad):
     for m in range(lo, hi):
         d2, bad = _finish(chunk_sphere_start[m], chunk_sphere_start[m + 1], chunk_wall_start[m],
@@ -70,7 +70,7 @@ def _finish_chunks(lo, hi, chunk_sphere_start, chunk_wall_start, late, pos, vel,
                           torque, radius, mass, inertia, material, active, young, ratio, tanf,
                           beta, eta, damping, wall_point, wall_normal, wall_vel, wall_mat,
                           wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc,
-                          with_rolling, gx, gy, gz, dt, pos_ref)
+                          with_rolling, trapezoid, gx, gy, gz, dt, pos_ref)
         out_disp[m] = d2
         out_bad[m] = bad
 
@@ -79,7 +79,7 @@ def _finish_chunks(lo, hi, chunk_sphere_start, chunk_wall_start, late, pos, vel,
 def _finish_late(n_chunks, late_idx, late_wall_lo, late_wall_hi, late, pos, vel, angvel,
                  force, torque, radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
                  damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
-                 wall_hist_s, wall_hist_r, wall_fc, with_rolling, gx, gy, gz, dt, pos_ref,
+                 wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
                  out_disp, out_bad):
     """The spheres of leftover pairs, after those pairs: into ``out_disp[n_chunks]``."""
     m = 0.0
@@ -90,7 +90,7 @@ def _finish_late(n_chunks, late_idx, late_wall_lo, late_wall_hi, late, pos, vel,
                           pos, vel, angvel, force, torque, radius, mass, inertia, material,
                           active, young, ratio, tanf, beta, eta, damping, wall_point,
                           wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, wall_hist_s,
-                          wall_hist_r, wall_fc, with_rolling, gx, gy, gz, dt, pos_ref)
+                          wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref)
         if not d2 <= m:
             m = d2
         b = max(b, bad)
@@ -101,7 +101,7 @@ def _finish_late(n_chunks, late_idx, late_wall_lo, late_wall_hi, late, pos, vel,
 @njit(cache=True, parallel=True)
 def step_parallel(pos, vel, angvel, force, torque, radius, mass, inertia, material, active,
                   young, ratio, tanf, beta, eta, damping, pair_i, pair_j, chunk_pair_start,
-                  n_chunks, leftover, hist_s, hist_r, with_rolling, chunk_sphere_start,
+                  n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid, chunk_sphere_start,
                   chunk_wall_start, late, late_idx, late_wall_lo, late_wall_hi, wall_point,
                   wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, n_wc, wall_hist_s, wall_hist_r,
                   wall_fc, out_wall_force, gx, gy, gz, dt, pos_ref, out_disp, out_bad):
@@ -120,30 +120,30 @@ def step_parallel(pos, vel, angvel, force, torque, radius, mass, inertia, materi
         for t in prange((n_chunks - colour + 2) // 3):
             _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
                    beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s,
-                   hist_r, with_rolling, dt, force, torque)
+                   hist_r, with_rolling, trapezoid, dt, force, torque)
     for t in prange(n_chunks // 3):
         c = 2 + 3 * t
         _chunk(c, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-               pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, dt,
+               pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid, dt,
                force, torque)
         lo, hi = _finished_by(c, n_chunks)
         _finish_chunks(lo, hi, chunk_sphere_start, chunk_wall_start, late, pos, vel, angvel,
                        force, torque, radius, mass, inertia, material, active, young, ratio,
                        tanf, beta, eta, damping, wall_point, wall_normal, wall_vel, wall_mat,
-                       wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc, with_rolling,
+                       wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid,
                        gx, gy, gz, dt, pos_ref, out_disp, out_bad)
     if n_chunks < 3:
         _finish_chunks(0, n_chunks, chunk_sphere_start, chunk_wall_start, late, pos, vel,
                        angvel, force, torque, radius, mass, inertia, material, active, young,
                        ratio, tanf, beta, eta, damping, wall_point, wall_normal, wall_vel,
                        wall_mat, wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc,
-                       with_rolling, gx, gy, gz, dt, pos_ref, out_disp, out_bad)
+                       with_rolling, trapezoid, gx, gy, gz, dt, pos_ref, out_disp, out_bad)
     _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-              pair_j, leftover, hist_s, hist_r, with_rolling, dt, force, torque)
+              pair_j, leftover, hist_s, hist_r, with_rolling, trapezoid, dt, force, torque)
     _finish_late(n_chunks, late_idx, late_wall_lo, late_wall_hi, late, pos, vel, angvel,
                  force, torque, radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
                  damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
-                 wall_hist_s, wall_hist_r, wall_fc, with_rolling, gx, gy, gz, dt, pos_ref,
+                 wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
                  out_disp, out_bad)
     sum_wall_forces(wall_id, n_wc, wall_fc, out_wall_force)
 
@@ -151,7 +151,7 @@ def step_parallel(pos, vel, angvel, force, torque, radius, mass, inertia, materi
 @njit(cache=True)
 def step_serial(pos, vel, angvel, force, torque, radius, mass, inertia, material, active,
                 young, ratio, tanf, beta, eta, damping, pair_i, pair_j, chunk_pair_start,
-                n_chunks, leftover, hist_s, hist_r, with_rolling, chunk_sphere_start,
+                n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid, chunk_sphere_start,
                 chunk_wall_start, late, late_idx, late_wall_lo, late_wall_hi, wall_point,
                 wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, n_wc, wall_hist_s, wall_hist_r,
                 wall_fc, out_wall_force, gx, gy, gz, dt, pos_ref, out_disp, out_bad):
@@ -160,30 +160,30 @@ def step_serial(pos, vel, angvel, force, torque, radius, mass, inertia, material
         for t in range((n_chunks - colour + 2) // 3):
             _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
                    beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s,
-                   hist_r, with_rolling, dt, force, torque)
+                   hist_r, with_rolling, trapezoid, dt, force, torque)
     for t in range(n_chunks // 3):
         c = 2 + 3 * t
         _chunk(c, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-               pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, dt,
+               pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid, dt,
                force, torque)
         lo, hi = _finished_by(c, n_chunks)
         _finish_chunks(lo, hi, chunk_sphere_start, chunk_wall_start, late, pos, vel, angvel,
                        force, torque, radius, mass, inertia, material, active, young, ratio,
                        tanf, beta, eta, damping, wall_point, wall_normal, wall_vel, wall_mat,
-                       wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc, with_rolling,
+                       wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid,
                        gx, gy, gz, dt, pos_ref, out_disp, out_bad)
     if n_chunks < 3:
         _finish_chunks(0, n_chunks, chunk_sphere_start, chunk_wall_start, late, pos, vel,
                        angvel, force, torque, radius, mass, inertia, material, active, young,
                        ratio, tanf, beta, eta, damping, wall_point, wall_normal, wall_vel,
                        wall_mat, wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc,
-                       with_rolling, gx, gy, gz, dt, pos_ref, out_disp, out_bad)
+                       with_rolling, trapezoid, gx, gy, gz, dt, pos_ref, out_disp, out_bad)
     _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-              pair_j, leftover, hist_s, hist_r, with_rolling, dt, force, torque)
+              pair_j, leftover, hist_s, hist_r, with_rolling, trapezoid, dt, force, torque)
     _finish_late(n_chunks, late_idx, late_wall_lo, late_wall_hi, late, pos, vel, angvel,
                  force, torque, radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
                  damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
-                 wall_hist_s, wall_hist_r, wall_fc, with_rolling, gx, gy, gz, dt, pos_ref,
+                 wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
                  out_disp, out_bad)
     sum_wall_forces(wall_id, n_wc, wall_fc, out_wall_force)
 
@@ -193,7 +193,7 @@ def run_steps(max_steps, parallel, skin, pos_ref, wall_ref,
               pos, vel, angvel, force, torque, radius, mass, inertia, material, active,
               young, ratio, tanf, beta, eta, damping,
               pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r,
-              with_rolling, chunk_sphere_start, chunk_wall_start, late, late_idx,
+              with_rolling, trapezoid, chunk_sphere_start, chunk_wall_start, late, late_idx,
               late_wall_lo, late_wall_hi,
               wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, n_wc,
               wall_hist_s, wall_hist_r, wall_fc, out_wall_force,
@@ -228,7 +228,7 @@ def run_steps(max_steps, parallel, skin, pos_ref, wall_ref,
         if parallel:
             step_parallel(pos, vel, angvel, force, torque, radius, mass, inertia, material,
                           active, young, ratio, tanf, beta, eta, damping, pair_i, pair_j,
-                          chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling,
+                          chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid,
                           chunk_sphere_start, chunk_wall_start, late, late_idx,
                           late_wall_lo, late_wall_hi, wall_point, wall_normal, wall_vel,
                           wall_mat, wall_sphere, wall_id, n_wc, wall_hist_s, wall_hist_r, wall_fc,
@@ -236,7 +236,7 @@ def run_steps(max_steps, parallel, skin, pos_ref, wall_ref,
         else:
             step_serial(pos, vel, angvel, force, torque, radius, mass, inertia, material,
                         active, young, ratio, tanf, beta, eta, damping, pair_i, pair_j,
-                        chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling,
+                        chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid,
                         chunk_sphere_start, chunk_wall_start, late, late_idx,
                         late_wall_lo, late_wall_hi, wall_point, wall_normal, wall_vel,
                         wall_mat, wall_sphere, wall_id, n_wc, wall_hist_s, wall_hist_r, wall_fc,

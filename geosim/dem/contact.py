@@ -10,12 +10,13 @@ from geosim.dem.walls import Walls
 
 
 def add_sphere_forces(state: DEState, materials: Materials, nl: NeighbourList,
-                      dt: float, parallel: bool = False) -> None:
+                      dt: float, parallel: bool = False, trapezoidal: bool = False) -> None:
     """Add every sphere–sphere contact force/torque into ``state.force``/``state.torque``.
 
     Updates the pair history (shear force, rolling moment) of ``nl`` in place. The
     neighbour list must be current (:meth:`NeighbourList.update`). ``parallel`` picks the
-    multi-threaded kernel; both give bitwise the same sums.
+    multi-threaded kernel; both give bitwise the same sums. ``trapezoidal`` takes the
+    shear and rolling increments by the trapezoidal rule (``geosim.dem.law``).
     """
     if nl.n_pairs == 0:
         return
@@ -24,13 +25,15 @@ def add_sphere_forces(state: DEState, materials: Materials, nl: NeighbourList,
     kernel(state.pos, state.vel, state.angvel, state.radius, state.material,
                     m.young, m.stiffness_ratio, m.tan_friction, m.rolling_stiffness,
                     m.rolling_plastic, nl.pair_i, nl.pair_j, nl.chunk_pair_start, nl.n_chunks,
-                    nl.leftover, nl.hist_s, nl.hist_r, nl.with_rolling, float(dt),
+                    nl.leftover, nl.hist_s, nl.hist_r, nl.with_rolling, bool(trapezoidal),
+                    float(dt),
                     state.force, state.torque)
 
 
 def add_wall_forces(state: DEState, materials: Materials, nl: NeighbourList, walls: Walls,
-                    dt: float) -> None:
-    """Add sphere–wall forces; the resultant on each wall goes to ``walls.out_force``."""
+                    dt: float, trapezoidal: bool = False) -> None:
+    """Add sphere–wall forces; the resultant on each wall goes to ``walls.out_force``.
+    ``trapezoidal`` as in :func:`add_sphere_forces`."""
     if walls is None or walls.n == 0:
         return
     m = materials
@@ -38,5 +41,6 @@ def add_wall_forces(state: DEState, materials: Materials, nl: NeighbourList, wal
                   m.young, m.stiffness_ratio, m.tan_friction, m.rolling_stiffness,
                   m.rolling_plastic, walls.point, walls.normal, walls.velocity,
                   walls.material, nl.wall_sphere, nl.wall_id, nl.n_wc, nl.wall_hist_s,
-                  nl.wall_hist_r, nl.with_rolling, float(dt), state.force, state.torque,
+                  nl.wall_hist_r, nl.with_rolling, bool(trapezoidal), float(dt), state.force,
+                  state.torque,
                   nl.wall_fc, walls.out_force)

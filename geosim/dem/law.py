@@ -13,6 +13,24 @@ Sign conventions
 * The torques (eq. 13) are ``a_i·n × fs + mr`` on *i* and ``a_j·n × fs − mr`` on *j*, with
   the lever arms ``a_i = r_i − δ/2``, ``a_j = r_j − δ/2`` to the contact point in the middle
   of the overlap, which conserves angular momentum exactly.
+
+The increments of a step
+------------------------
+Over a step the centres move by ``Δx = v·dt`` (the leapfrog's mid-step velocities), and
+the contact point's relative displacement is ``∫ B(x) dx``, with ``B`` the map from body
+motions to the tangential velocity at the contact; ``B`` depends on the normal and the
+lever arms. By default the whole increment is taken with the current geometry. With
+``trapezoidal`` (``DESolver(trapezoidal=True)``) the sphere loop and the walls take it by
+the trapezoidal rule: half with the geometry of the step before (``x − v·dt``), added
+before the history is carried into the new contact plane, and half with the current
+geometry, added after; likewise the rolling increment (the loops linearise the geometry
+of the step before in ``v·dt/d``). The leapfrog's work over a step is trapezoidal too,
+``½(F_{n−1} + F_n)·Δx``; with both halves carried by the same rotation, the spring's
+energy change then differs from that work by terms quadratic in the increment only. With
+the default the difference has a part proportional to the spring force, ``½ f·(B_n −
+B_{n−1})·Δx`` (``B`` of either step taken in the current frame), which accumulates: the
+energy of an undamped lattice drifts (docs/validation_dem.md, Known limits). The
+interface (``geosim.interface``) calls :func:`linear_contact`, the default form.
 """
 
 from __future__ import annotations
@@ -71,10 +89,59 @@ def _rotate_into_plane(hx, hy, hz, nx, ny, nz):
 
 
 @njit(cache=True, inline="always")
+def _tangential_velocity(nx, ny, nz, a_i, a_j, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz):
+    """In-plane part of ``dv − (a_i ω_i + a_j ω_j) × n``, the velocity of *j* relative to
+    *i* at the contact point."""
+    sx = a_i * wix + a_j * wjx
+    sy = a_i * wiy + a_j * wjy
+    sz = a_i * wiz + a_j * wjz
+    vx = dvx - (sy * nz - sz * ny)
+    vy = dvy - (sz * nx - sx * nz)
+    vz = dvz - (sx * ny - sy * nx)
+    vn = vx * nx + vy * ny + vz * nz
+    return vx - vn * nx, vy - vn * ny, vz - vn * nz
+
+
+@njit(cache=True, inline="always")
+def shear_half_increment(ox, oy, oz, b_i, b_j, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
+                         k_s, dt, hsx, hsy, hsz):
+    """First half of the trapezoidal shear increment: ``hs + ½K_s·v_t·dt`` with ``v_t``
+    taken at the geometry of the step before (positions ``x − v·dt``: unit normal ``o``,
+    lever arms ``b_i, b_j``) and the step's velocities. The sum is the history to hand to
+    :func:`linear_contact_values` with ``share = 0.5``.
+
+    Returns
+    -------
+    hsx, hsy, hsz : float, N
+    """
+    ux, uy, uz = _tangential_velocity(ox, oy, oz, b_i, b_j, dvx, dvy, dvz,
+                                      wix, wiy, wiz, wjx, wjy, wjz)
+    h = 0.5 * k_s * dt
+    return hsx + h * ux, hsy + h * uy, hsz + h * uz
+
+
+@njit(cache=True, inline="always")
+def rolling_half_increment(ox, oy, oz, wix, wiy, wiz, wjx, wjy, wjz, k_r, dt, hrx, hry, hrz):
+    """First half of the trapezoidal rolling increment: ``mr − ½k_r·ω_r·dt`` with ``ω_r``
+    the part of ``ω_i − ω_j`` in the contact plane of the step before (unit normal ``o``).
+
+    Returns
+    -------
+    hrx, hry, hrz : float, N·m
+    """
+    rx = wix - wjx
+    ry = wiy - wjy
+    rz = wiz - wjz
+    rn = rx * ox + ry * oy + rz * oz
+    g = 0.5 * k_r * dt
+    return hrx - g * (rx - rn * ox), hry - g * (ry - rn * oy), hrz - g * (rz - rn * oz)
+
+
+@njit(cache=True, inline="always")
 def linear_contact_values(nx, ny, nz, delta, a_i, a_j,
                           dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
                           k_n, k_s, tan_phi, k_r, eta_r, dt,
-                          hsx, hsy, hsz, hrx, hry, hrz, with_rolling):
+                          hsx, hsy, hsz, hrx, hry, hrz, with_rolling, share):
     """:func:`linear_contact` on history values instead of history rows.
 
     ``hs*`` is the shear force and ``hr*`` the rolling moment on *i* of the step before;
@@ -85,30 +152,31 @@ def linear_contact_values(nx, ny, nz, delta, a_i, a_j,
     operations on a counter that every thread shares (measured: 18 % of the one-thread
     force loop at 50k spheres, more on two threads).
 
+    ``share`` is the part of the shear increment ``K_s·v_t·dt`` (and of the rolling one,
+    ``−k_r·ω_r·dt``) taken with the current geometry, after the history is carried into
+    the current plane: 1 for the whole increment, 0.5 when the loop has added the other
+    half with the geometry of the step before (:func:`shear_half_increment`,
+    :func:`rolling_half_increment`; the trapezoidal rule of the module notes). Not more
+    than 30 arguments: CPython passes a call with more as ``*args``, which Numba cannot
+    inline.
+
     Returns
     -------
     fn, fsx, fsy, fsz, mrx, mry, mrz : float
     """
+    h = share * k_s * dt
     # velocity of j relative to i at the contact point: dv - (a_i w_i + a_j w_j) x n
-    sx = a_i * wix + a_j * wjx
-    sy = a_i * wiy + a_j * wjy
-    sz = a_i * wiz + a_j * wjz
-    vx = dvx - (sy * nz - sz * ny)
-    vy = dvy - (sz * nx - sx * nz)
-    vz = dvz - (sx * ny - sy * nx)
-    vn = vx * nx + vy * ny + vz * nz
-    vx -= vn * nx
-    vy -= vn * ny
-    vz -= vn * nz
+    vx, vy, vz = _tangential_velocity(nx, ny, nz, a_i, a_j, dvx, dvy, dvz,
+                                      wix, wiy, wiz, wjx, wjy, wjz)
     # shear force carried into the current contact plane, then twisted with the mean spin
     fsx, fsy, fsz = _rotate_into_plane(hsx, hsy, hsz, nx, ny, nz)
     th = 0.5 * dt * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz)
     tx = ny * fsz - nz * fsy
     ty = nz * fsx - nx * fsz
     tz = nx * fsy - ny * fsx
-    fsx += th * tx + k_s * dt * vx
-    fsy += th * ty + k_s * dt * vy
-    fsz += th * tz + k_s * dt * vz
+    fsx += th * tx + h * vx
+    fsy += th * ty + h * vy
+    fsz += th * tz + h * vz
     fn = k_n * delta
     cap = tan_phi * fn
     f2 = fsx * fsx + fsy * fsy + fsz * fsz
@@ -126,9 +194,10 @@ def linear_contact_values(nx, ny, nz, delta, a_i, a_j,
         ry = wiy - wjy
         rz = wiz - wjz
         rn = rx * nx + ry * ny + rz * nz
-        mrx -= k_r * dt * (rx - rn * nx)
-        mry -= k_r * dt * (ry - rn * ny)
-        mrz -= k_r * dt * (rz - rn * nz)
+        g = share * k_r * dt
+        mrx -= g * (rx - rn * nx)
+        mry -= g * (ry - rn * ny)
+        mrz -= g * (rz - rn * nz)
         mcap = eta_r * fn
         m2 = mrx * mrx + mry * mry + mrz * mrz
         if m2 > mcap * mcap:
@@ -181,7 +250,7 @@ def linear_contact(nx, ny, nz, delta, a_i, a_j,
     fn, fsx, fsy, fsz, mrx, mry, mrz = linear_contact_values(
         nx, ny, nz, delta, a_i, a_j, dvx, dvy, dvz, wix, wiy, wiz, wjx, wjy, wjz,
         k_n, k_s, tan_phi, k_r, eta_r, dt, hist_s[p, 0], hist_s[p, 1], hist_s[p, 2],
-        hrx, hry, hrz, with_rolling)
+        hrx, hry, hrz, with_rolling, 1.0)
     hist_s[p, 0] = fsx
     hist_s[p, 1] = fsy
     hist_s[p, 2] = fsz

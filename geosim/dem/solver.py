@@ -80,12 +80,19 @@ class DESolver:
     parallel : bool, optional
         Use the multi-threaded kernels (``numba.set_num_threads`` sets the count).
         Default: only for 20 000 active spheres or more, where it pays.
+    trapezoidal : bool
+        Take the shear and rolling increments of each step by the trapezoidal rule, half
+        with the contact geometry of the step before (``geosim.dem.law``, module notes):
+        an undamped run then keeps its energy (drift 5e-5 of the energy in motion over 1e5
+        steps at 0.9 of the stable step, against 1.2e-2), at about 20 % more time per DE
+        step (one thread, 50k spheres). Default: the whole increment with the current
+        geometry, which damped runs can afford.
     """
 
     def __init__(self, state: DEState, materials: Materials, walls: Walls | None = None,
                  dt: float | None = None, gravity=(0.0, 0.0, -9.81), skin: float | None = None,
                  safety: float = 0.8, domain=None, sort_every: int = 10,
-                 parallel: bool | None = None):
+                 parallel: bool | None = None, trapezoidal: bool = False):
         if int(state.material.max(initial=0)) >= materials.n_mat:
             raise ConfigError("refers to a missing material", "spheres.material",
                               int(state.material.max()))
@@ -117,6 +124,7 @@ class DESolver:
         if parallel is None:
             parallel = numba.get_num_threads() > 1 and state.n_active >= 20000
         self.parallel = bool(parallel)
+        self.trapezoidal = bool(trapezoidal)
         self._block_f = np.zeros(N_BLOCKS)
         self._no_walls = Walls(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(3), 0)
 
@@ -154,9 +162,11 @@ class DESolver:
 
     def compute_forces(self) -> None:
         """Add sphere–sphere and sphere–wall forces of the current positions."""
-        add_sphere_forces(self.state, self.materials, self.nl, self.dt, self.parallel)
+        add_sphere_forces(self.state, self.materials, self.nl, self.dt, self.parallel,
+                          self.trapezoidal)
         if self.walls is not None:
-            add_wall_forces(self.state, self.materials, self.nl, self.walls, self.dt)
+            add_wall_forces(self.state, self.materials, self.nl, self.walls, self.dt,
+                            self.trapezoidal)
 
     def advance(self) -> None:
         """Integrate one step (consumes the force buffers) and move the walls."""
@@ -181,7 +191,7 @@ class DESolver:
                 s.material, s.active, m.young, m.stiffness_ratio, m.tan_friction,
                 m.rolling_stiffness, m.rolling_plastic, m.damping,
                 nl.pair_i, nl.pair_j, nl.chunk_pair_start, nl.n_chunks, nl.leftover,
-                nl.hist_s, nl.hist_r, nl.with_rolling, nl.chunk_sphere_start,
+                nl.hist_s, nl.hist_r, nl.with_rolling, self.trapezoidal, nl.chunk_sphere_start,
                 nl.chunk_wall_start, nl.late, nl.late_idx, nl.late_wall_lo, nl.late_wall_hi,
                 w.point, w.normal, w.velocity, w.material, nl.wall_sphere, nl.wall_id,
                 nl.n_wc, nl.wall_hist_s, nl.wall_hist_r, nl.wall_fc, w.out_force,

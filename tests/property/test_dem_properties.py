@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -54,12 +55,12 @@ def test_cell_list_equals_brute_force(seed, n, ratio, skin, n_off):
     assert _list_pairs(state, nl) == _brute_pairs(state, skin)
 
 
-def _forces(state, nl=None, dt=1e-5):
+def _forces(state, nl=None, dt=1e-5, trapezoidal=False):
     nl = nl or dem.NeighbourList(0.01, with_rolling=True, sort_every=0)
     nl.build(state)
     state.force[:] = 0
     state.torque[:] = 0
-    dem.add_sphere_forces(state, MATS, nl, dt)
+    dem.add_sphere_forces(state, MATS, nl, dt, trapezoidal=trapezoidal)
     return state.force.copy(), state.torque.copy()
 
 
@@ -71,12 +72,13 @@ def _dense_state(seed, n=40):
                           angvel=rng.normal(size=(n, 3)) * 10)
 
 
+@pytest.mark.parametrize("trapezoidal", [False, True], ids=["default", "trapezoidal"])
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000))
-def test_newton_third_law_and_angular_momentum(seed):
+def test_newton_third_law_and_angular_momentum(trapezoidal, seed):
     """Σ f = 0 and Σ (x × f + M) = 0 to round-off (eq. 13 with the mid-overlap point)."""
     s = _dense_state(seed)
-    f, t = _forces(s)
+    f, t = _forces(s, trapezoidal=trapezoidal)
     scale = np.abs(f).max()
     assert scale > 0
     assert np.abs(f.sum(axis=0)).max() < 1e-12 * scale * s.n
@@ -89,18 +91,19 @@ def _rotation(rng):
     return q * np.sign(np.linalg.det(q))
 
 
+@pytest.mark.parametrize("trapezoidal", [False, True], ids=["default", "trapezoidal"])
 @settings(max_examples=25, deadline=None)
 @given(seed=st.integers(0, 10_000))
-def test_forces_invariant_under_translation_rotation_reordering(seed):
+def test_forces_invariant_under_translation_rotation_reordering(trapezoidal, seed):
     rng = np.random.default_rng(seed + 1)
     s = _dense_state(seed)
-    f0, t0 = _forces(s)
+    f0, t0 = _forces(s, trapezoidal=trapezoidal)
     scale = np.abs(f0).max()
     tscale = np.abs(t0).max()
     # translation
     s1 = _dense_state(seed)
     s1.pos += rng.normal(size=3) * 10
-    f1, t1 = _forces(s1)
+    f1, t1 = _forces(s1, trapezoidal=trapezoidal)
     assert np.abs(f1 - f0).max() < 1e-9 * scale
     assert np.abs(t1 - t0).max() < 1e-9 * tscale
     # rotation: forces, torques and velocities are vectors (angular velocity a pseudovector)
@@ -109,19 +112,20 @@ def test_forces_invariant_under_translation_rotation_reordering(seed):
     s2.pos[:] = s2.pos @ q.T
     s2.vel[:] = s2.vel @ q.T
     s2.angvel[:] = s2.angvel @ q.T
-    f2, t2 = _forces(s2)
+    f2, t2 = _forces(s2, trapezoidal=trapezoidal)
     assert np.abs(f2 - f0 @ q.T).max() < 1e-9 * scale
     assert np.abs(t2 - t0 @ q.T).max() < 1e-9 * tscale
     # reordering
     perm = rng.permutation(s.n)
     s3 = _dense_state(seed)
     s3.permute(perm)
-    f3, t3 = _forces(s3)
+    f3, t3 = _forces(s3, trapezoidal=trapezoidal)
     assert np.abs(f3 - f0[perm]).max() < 1e-9 * scale
     assert np.abs(t3 - t0[perm]).max() < 1e-9 * tscale
 
 
-def test_serial_and_parallel_kernels_agree_bitwise():
+@pytest.mark.parametrize("trapezoidal", [False, True], ids=["default", "trapezoidal"])
+def test_serial_and_parallel_kernels_agree_bitwise(trapezoidal):
     rng = np.random.default_rng(3)
     n = 3000
     pos = rng.random((n, 3)) * np.array([2.0, 0.6, 0.6])
@@ -131,18 +135,18 @@ def test_serial_and_parallel_kernels_agree_bitwise():
     nl.build(s)
     assert nl.n_chunks >= 6
     hs, hr = nl.hist_s.copy(), nl.hist_r.copy()
-    dem.add_sphere_forces(s, MATS, nl, 1e-5, parallel=False)
+    dem.add_sphere_forces(s, MATS, nl, 1e-5, parallel=False, trapezoidal=trapezoidal)
     f_ser, t_ser = s.force.copy(), s.torque.copy()
     s.force[:] = 0
     s.torque[:] = 0
     nl.hist_s[:] = hs
     nl.hist_r[:] = hr
-    dem.add_sphere_forces(s, MATS, nl, 1e-5, parallel=True)
+    dem.add_sphere_forces(s, MATS, nl, 1e-5, parallel=True, trapezoidal=trapezoidal)
     assert np.array_equal(f_ser, s.force)
     assert np.array_equal(t_ser, s.torque)
 
 
-def _walled_run(parallel, fused, steps=40):
+def _walled_run(parallel, fused, steps=40, trapezoidal=False):
     """A settling box of 3000 spheres (two materials, rolling), stepped by the fused loop
     (``DESolver.step``) or by its pieces one step at a time."""
     rng = np.random.default_rng(5)
@@ -153,7 +157,8 @@ def _walled_run(parallel, fused, steps=40):
                        material=rng.integers(0, 2, n), vel=rng.normal(size=(n, 3)) * 0.1,
                        angvel=rng.normal(size=(n, 3)))
     walls = dem.box_walls([0, 0, 0], box, top=False)
-    sol = dem.DESolver(s, MATS, walls, dt=2e-5, skin=0.003, parallel=parallel)
+    sol = dem.DESolver(s, MATS, walls, dt=2e-5, skin=0.003, parallel=parallel,
+                       trapezoidal=trapezoidal)
     if fused:
         sol.step(steps)
     else:
@@ -164,15 +169,16 @@ def _walled_run(parallel, fused, steps=40):
     return sol
 
 
-def test_fused_loop_equals_its_pieces_bitwise():
+@pytest.mark.parametrize("trapezoidal", [False, True], ids=["default", "trapezoidal"])
+def test_fused_loop_equals_its_pieces_bitwise(trapezoidal):
     """``DESolver.step`` integrates each chunk inside the force loop and the spheres of
     leftover pairs after those pairs; every sum must still run in the order of
     ``compute_forces`` + ``advance``, serial or parallel, walls included."""
-    ref = _walled_run(parallel=False, fused=False)
+    ref = _walled_run(parallel=False, fused=False, trapezoidal=trapezoidal)
     nl = ref.nl
     assert nl.n_chunks >= 6 and nl.leftover.size > 0 and nl.n_wc > 0 and nl.n_builds > 1
     for parallel in (False, True):
-        sol = _walled_run(parallel=parallel, fused=True)
+        sol = _walled_run(parallel=parallel, fused=True, trapezoidal=trapezoidal)
         assert sol.nl.n_builds == nl.n_builds
         for name in ("pos", "vel", "angvel"):
             assert np.array_equal(getattr(sol.state, name), getattr(ref.state, name)), name

@@ -164,12 +164,13 @@ def _confined_cluster(squeeze, seed=0, n_side=3, noise=1e-3):
 
 
 @pytest.mark.parametrize(
-    ("friction_deg", "bound"),
-    [(0.0, 1e-4),  # normal springs only: the issue's bound (measured 4.3e-6)
-     (80.0, 2e-2)],  # shear springs that never slide: measured 1.1e-2, a known limit
-    ids=["normal-springs", "shear-springs"],
+    ("friction_deg", "trapezoidal", "bound"),
+    [(0.0, False, 1e-4),  # normal springs only: the issue's bound (measured 2.2e-6)
+     (80.0, True, 1e-4),  # shear springs that never slide, trapezoidal increments: 4.8e-5
+     (80.0, False, 2e-2)],  # the same, default increments: measured 1.16e-2, a known limit
+    ids=["normal-springs", "shear-springs-trapezoidal", "shear-springs-default"],
 )
-def test_energy_drift_undamped_at_0_9_of_stable_step(friction_deg, bound):
+def test_energy_drift_undamped_at_0_9_of_stable_step(friction_deg, trapezoidal, bound):
     """Energy drift over 1e5 undamped steps at 0.9 of the stable step (eq. 21).
 
     Confined lattice, all contacts closed throughout: the discrete system is conservative.
@@ -180,9 +181,13 @@ def test_energy_drift_undamped_at_0_9_of_stable_step(friction_deg, bound):
     ``U_eq`` the springs' energy in the unperturbed (equilibrium) lattice: the lattice's
     prestress stores ~1e5 times more, and relative to the total even a damping of 1e-4
     that removes all motion would pass a 1e-4 bound. Without friction (normal springs
-    only) the issue's 1e-4 holds; with shear springs the incremental spring rotated with
-    the contact (eq. 4b) is not exactly conservative and the energy in motion grows by
-    ~1 % at these amplitudes (1e-5 m); see docs/validation_dem.md, Known limits.
+    only) the issue's 1e-4 holds, and with shear springs it holds when the increments are
+    taken by the trapezoidal rule (``DESolver(trapezoidal=True)``, ``geosim.dem.law``). With
+    the default increments (all with the current geometry) the shear springs' energy
+    change has a part proportional to the spring force that the leapfrog's trapezoidal
+    work does not match, and the energy in motion grows by ~1 % at these amplitudes
+    (1e-5 m), ∝ Δt² and the square of the amplitude; see docs/validation_dem.md, Known
+    limits.
     """
     mats = dem.make_materials(E, 0.3, friction_deg, RHO)
     pos_eq, walls_eq, _ = _confined_cluster(0.02, noise=0.0)
@@ -196,7 +201,7 @@ def test_energy_drift_undamped_at_0_9_of_stable_step(friction_deg, bound):
     nl = dem.NeighbourList(0.2 * R)
     nl.build(st, walls)
     dt = 0.9 * dem.critical_time_step(st, mats, nl, walls)
-    sol = dem.DESolver(st, mats, walls, dt=dt, gravity=(0, 0, 0))
+    sol = dem.DESolver(st, mats, walls, dt=dt, gravity=(0, 0, 0), trapezoidal=trapezoidal)
 
     def energy():
         sol.update_neighbours()
