@@ -15,22 +15,17 @@ from geosim.dem.law import (
 
 
 @njit(cache=True)
-def _pair_range(q0, q1, idx, use_idx, j_lo, j_hi, pos, vel, angvel, radius, material, young,
-                ratio, tanf, beta, eta, pair_i, pair_j, hist_s, hist_r, with_rolling, trapezoid, dt,
-                out_force, out_torque):
-    """Geometry (eq. 5), law (eqs. 4–12) and scatter (eq. 13) of pairs ``q0 ≤ q < q1``.
+def _pair_range(p0, p1, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
+                pair_i, pair_j, hist_s, hist_r, with_rolling, trapezoid, dt, out_force,
+                out_torque):
+    """Geometry (eq. 5), law (eqs. 4–12) and scatter (eq. 13) of pairs ``p0 ≤ p < p1``.
 
-    The pair is ``p = idx[q]`` when ``use_idx`` else ``q``; pairs whose partner lies
-    outside ``[j_lo, j_hi)`` are skipped (they belong to the serial leftover list). The
-    loop body is written out here, not called: Numba compiled the same body as an inlined
-    helper about four times slower.
+    The loop body is written out here, not called: Numba compiled the same body as an
+    inlined helper about four times slower.
     """
-    for q in range(q0, q1):
-        p = idx[q] if use_idx else q
+    for p in range(p0, p1):
         i = pair_i[p]
         j = pair_j[p]
-        if j < j_lo or j >= j_hi:
-            continue
         dx = pos[j, 0] - pos[i, 0]
         dy = pos[j, 1] - pos[i, 1]
         dz = pos[j, 2] - pos[i, 2]
@@ -124,30 +119,29 @@ def _pair_range(q0, q1, idx, use_idx, j_lo, j_hi, pos, vel, angvel, radius, mate
 
 
 @njit(cache=True, inline="always")
-def _chunk(c, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-           pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid, dt,
-           out_force, out_torque):
-    """Pairs of chunk c whose partner lies in chunk c-1, c or c+1."""
-    n = pos.shape[0]
-    # partners must lie in chunks c-1 .. c+1: sphere range [start(c-1), start(c+2))
-    j_lo = max(c - 1, 0) * n // n_chunks
-    j_hi = min(c + 2, n_chunks) * n // n_chunks
-    _pair_range(chunk_pair_start[c], chunk_pair_start[c + 1], leftover, False, j_lo, j_hi,
-                pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-                pair_j, hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
+def leftover_pairs(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
+                   pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, out_force,
+                   out_torque):
+    """The leftover pairs ``[chunk_pair_start[0], chunk_pair_start[1])``, serially."""
+    _pair_range(chunk_pair_start[0], chunk_pair_start[1], pos, vel, angvel, radius, material,
+                young, ratio, tanf, beta, eta, pair_i, pair_j, hist_s, hist_r, with_rolling, trapezoid,
+                dt, out_force, out_torque)
 
 
 @njit(cache=True, inline="always")
-def _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-              pair_j, leftover, hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque):
-    _pair_range(0, leftover.shape[0], leftover, True, 0, pos.shape[0], pos, vel, angvel,
-                radius, material, young, ratio, tanf, beta, eta, pair_i, pair_j, hist_s,
-                hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
+def chunk_pairs(k, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
+                pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, out_force,
+                out_torque):
+    """The pairs of chunk k, ``[chunk_pair_start[k+1], chunk_pair_start[k+2])``: they touch
+    only spheres of chunks k and k+1."""
+    _pair_range(chunk_pair_start[k + 1], chunk_pair_start[k + 2], pos, vel, angvel, radius,
+                material, young, ratio, tanf, beta, eta, pair_i, pair_j, hist_s, hist_r,
+                with_rolling, trapezoid, dt, out_force, out_torque)
 
 
 @njit(cache=True, parallel=True)
 def sphere_forces_parallel(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
-                           pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r,
+                           pair_i, pair_j, chunk_pair_start, n_chunks, hist_s, hist_r,
                            with_rolling, trapezoid, dt, out_force, out_torque):
     """Add all sphere–sphere contact forces and torques into ``out_force``/``out_torque``.
 
@@ -158,50 +152,54 @@ def sphere_forces_parallel(pos, vel, angvel, radius, material, young, ratio, tan
     young, ratio, tanf, beta, eta : float64 (n_mat,)
         Modulus (Pa), α, tan φ, β, η.
     pair_i, pair_j : int32 (n_pairs,)
-    chunk_pair_start : int64 (n_chunks + 1,)
-        Pair range of each sphere chunk; chunk c = spheres ``[c·n/n_ch, (c+1)·n/n_ch)``.
-    leftover : int64 (n_left,)
-        Pairs spanning more than one chunk, evaluated serially at the end.
+        In force-loop order (:func:`geosim.dem._neigh_kernels.processing_order`).
+    chunk_pair_start : int64 (n_chunks + 2,)
+        Leftover pairs ``[0, chunk_pair_start[1])``; chunk k's pairs
+        ``[chunk_pair_start[k+1], chunk_pair_start[k+2])``, which touch only spheres of
+        chunks k and k+1.
     hist_s, hist_r : float64 (n_pairs, 3)
         Contact history, updated in place.
-    with_rolling : bool; dt : float, s
+    with_rolling : bool
+    trapezoid : bool
+        Shear and rolling increments by the trapezoidal rule (``geosim.dem.law``).
+    dt : float, s
     out_force, out_torque : float64 (n, 3)
         Accumulators (N, N·m).
 
     Notes
     -----
-    Chunks of one colour (``c mod 3``) run in parallel; a chunk writes only its own spheres
-    and those of its two neighbouring chunks, so there are no write races, and the serial
-    twin :func:`sphere_forces_serial` visits the chunks in the same order: the sums do not
+    The leftover pairs first, serially; then the even chunks in parallel, then the odd
+    ones: two chunks running at once never touch the same sphere, and the serial twin
+    :func:`sphere_forces_serial` visits the chunks in the same order, so the sums do not
     depend on the number of threads.
     """
-    for colour in range(3):
-        n_here = (n_chunks - colour + 2) // 3
-        for t in prange(n_here):
-            _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
-                   beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s,
-                   hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
-    _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-              pair_j, leftover, hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
+    leftover_pairs(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
+                   pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, out_force,
+                   out_torque)
+    for colour in range(2):
+        for t in prange((n_chunks - colour + 1) // 2):
+            chunk_pairs(colour + 2 * t, pos, vel, angvel, radius, material, young, ratio,
+                        tanf, beta, eta, pair_i, pair_j, chunk_pair_start, hist_s, hist_r,
+                        with_rolling, trapezoid, dt, out_force, out_torque)
 
 
 @njit(cache=True)
 def sphere_forces_serial(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
-                         pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r,
+                         pair_i, pair_j, chunk_pair_start, n_chunks, hist_s, hist_r,
                          with_rolling, trapezoid, dt, out_force, out_torque):
     """Single-thread twin of :func:`sphere_forces_parallel` (same order, same sums)."""
-    for colour in range(3):
-        n_here = (n_chunks - colour + 2) // 3
-        for t in range(n_here):
-            _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
-                   beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s,
-                   hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
-    _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-              pair_j, leftover, hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque)
+    leftover_pairs(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
+                   pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, out_force,
+                   out_torque)
+    for colour in range(2):
+        for t in range((n_chunks - colour + 1) // 2):
+            chunk_pairs(colour + 2 * t, pos, vel, angvel, radius, material, young, ratio,
+                        tanf, beta, eta, pair_i, pair_j, chunk_pair_start, hist_s, hist_r,
+                        with_rolling, trapezoid, dt, out_force, out_torque)
 
 
 @njit(cache=True)
-def wall_range(p0, p1, skip, use_skip, pos, vel, angvel, radius, material, young, ratio, tanf,
+def wall_range(p0, p1, pos, vel, angvel, radius, material, young, ratio, tanf,
                beta, eta, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
                hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque, out_fc):
     """Sphere–plane contacts ``p0 ≤ p < p1``; the plane acts as a sphere of the same radius.
@@ -209,12 +207,9 @@ def wall_range(p0, p1, skip, use_skip, pos, vel, angvel, radius, material, young
     The normal from the sphere (*i*) to the wall (*j*) is ``-wall_normal``; the overlap is
     ``δ = r − (x − p)·n_w``. Adds into the sphere's ``out_force``/``out_torque`` and writes
     the force on the sphere to ``out_fc[p]`` (float64 (n_wc, 3); zero out of contact).
-    With ``use_skip``, contacts of spheres with ``skip[i]`` are left out.
     """
     for p in range(p0, p1):
         i = wall_sphere[p]
-        if use_skip and skip[i]:
-            continue
         w = wall_id[p]
         r = radius[i]
         dist = ((pos[i, 0] - wall_point[w, 0]) * wall_normal[w, 0]
@@ -306,7 +301,7 @@ def wall_forces(pos, vel, angvel, radius, material, young, ratio, tanf, beta, et
                 hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque, fc, out_wall_force):
     """Add every sphere–plane contact force (:func:`wall_range`); ``out_wall_force``
     (n_w, 3) receives the force on each wall; ``fc`` (n_wc, 3) is scratch."""
-    wall_range(0, n_wc, wall_sphere, False, pos, vel, angvel, radius, material, young, ratio,
+    wall_range(0, n_wc, pos, vel, angvel, radius, material, young, ratio,
                tanf, beta, eta, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere,
                wall_id, hist_s, hist_r, with_rolling, trapezoid, dt, out_force, out_torque, fc)
     sum_wall_forces(wall_id, n_wc, fc, out_wall_force)

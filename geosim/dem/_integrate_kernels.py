@@ -29,14 +29,13 @@ def _damped(a, v, dt, lam):
 
 
 @njit(cache=True, inline="always")
-def leapfrog_range(i0, i1, skip, use_skip, pos, vel, angvel, force, torque, mass, inertia,
-                   material, active, damping, gx, gy, gz, dt):
-    """The step of :func:`leapfrog_parallel` for the active spheres ``i0 ≤ i < i1`` (with
-    ``use_skip``, not those with ``skip[i]``); returns 1 if an updated position is not
-    finite, else 0."""
+def leapfrog_range(i0, i1, pos, vel, angvel, force, torque, mass, inertia, material, active,
+                   damping, gx, gy, gz, dt):
+    """The step of :func:`leapfrog_parallel` for the active spheres ``i0 ≤ i < i1``;
+    returns 1 if an updated position is not finite, else 0."""
     bad = 0
     for i in range(i0, i1):
-        if not active[i] or (use_skip and skip[i]):
+        if not active[i]:
             continue
         lam = damping[material[i]]
         im = 1.0 / mass[i]
@@ -64,9 +63,9 @@ def leapfrog_range(i0, i1, skip, use_skip, pos, vel, angvel, force, torque, mass
 def _leapfrog_block(b, pos, vel, angvel, force, torque, mass, inertia, material, active,
                     damping, gx, gy, gz, dt, n_blocks, out_block):
     n = pos.shape[0]
-    out_block[b] = leapfrog_range(b * n // n_blocks, (b + 1) * n // n_blocks, active, False,
-                                  pos, vel, angvel, force, torque, mass, inertia, material,
-                                  active, damping, gx, gy, gz, dt)
+    out_block[b] = leapfrog_range(b * n // n_blocks, (b + 1) * n // n_blocks, pos, vel,
+                                  angvel, force, torque, mass, inertia, material, active,
+                                  damping, gx, gy, gz, dt)
 
 
 @njit(cache=True, inline="always")
@@ -125,8 +124,25 @@ def _rho(k_n, k_s, m, inertia, r):
 
 
 @njit(cache=True)
+def _rates_range(p0, p1, radius, mass, inertia, material, young, ratio, tanf, beta, eta,
+                 pair_i, pair_j, out_rate):
+    for p in range(p0, p1):
+        i = pair_i[p]
+        j = pair_j[p]
+        k_n, k_s, _t, k_r, _e = pair_parameters(radius[i], material[i], radius[j], material[j],
+                                                young, ratio, tanf, beta, eta)
+        rho_i = _rho(k_n, k_s, mass[i], inertia[i], radius[i])
+        rho_j = _rho(k_n, k_s, mass[j], inertia[j], radius[j])
+        cross = math.sqrt(rho_i * rho_j)
+        rcross = k_r / math.sqrt(inertia[i] * inertia[j])
+        out_rate[i] += rho_i + cross + k_r / inertia[i] + rcross
+        out_rate[j] += rho_j + cross + k_r / inertia[j] + rcross
+
+
+@njit(cache=True, parallel=True)
 def gerschgorin_rates(radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
-                      pair_i, pair_j, wall_sphere, wall_id, n_wc, wall_mat, out_rate):
+                      pair_i, pair_j, chunk_pair_start, n_chunks, wall_sphere, wall_id, n_wc,
+                      wall_mat, out_rate):
     """Per-sphere upper bound of the largest eigenvalue of M⁻¹K (eqs. 19–21).
 
     Block Gerschgorin on ``M^-1/2 K M^-1/2`` with one 6×6 block (translation, rotation)
@@ -138,20 +154,21 @@ def gerschgorin_rates(radius, mass, inertia, material, active, young, ratio, tan
     ``λ_i ≤ Σ_c (ρ_i + √(ρ_i ρ_j)) + Σ_c k_r (1/I_i + 1/√(I_i I_j))``;
     a wall contributes its diagonal terms only. Two spheres on a normal spring give the
     exact ``2K_n/m``. ``out_rate`` (n,) receives ``λ_i`` (1/s²).
+
+    The pairs are visited as the force loop visits them (``chunk_pair_start``: leftover
+    serially, then even and odd chunks in parallel), so the sums do not depend on the
+    number of threads.
     """
     n = radius.shape[0]
     out_rate[:] = 0.0
-    for p in range(pair_i.shape[0]):
-        i = pair_i[p]
-        j = pair_j[p]
-        k_n, k_s, _t, k_r, _e = pair_parameters(radius[i], material[i], radius[j], material[j],
-                                                young, ratio, tanf, beta, eta)
-        rho_i = _rho(k_n, k_s, mass[i], inertia[i], radius[i])
-        rho_j = _rho(k_n, k_s, mass[j], inertia[j], radius[j])
-        cross = math.sqrt(rho_i * rho_j)
-        rcross = k_r / math.sqrt(inertia[i] * inertia[j])
-        out_rate[i] += rho_i + cross + k_r / inertia[i] + rcross
-        out_rate[j] += rho_j + cross + k_r / inertia[j] + rcross
+    _rates_range(chunk_pair_start[0], chunk_pair_start[1], radius, mass, inertia, material,
+                 young, ratio, tanf, beta, eta, pair_i, pair_j, out_rate)
+    for colour in range(2):
+        for t in prange((n_chunks - colour + 1) // 2):
+            k = colour + 2 * t
+            _rates_range(chunk_pair_start[k + 1], chunk_pair_start[k + 2], radius, mass,
+                         inertia, material, young, ratio, tanf, beta, eta, pair_i, pair_j,
+                         out_rate)
     for p in range(n_wc):
         i = wall_sphere[p]
         k_n, k_s, _t, k_r, _e = pair_parameters(radius[i], material[i], radius[i],

@@ -2,16 +2,16 @@
 until the neighbour list must be rebuilt (status code back to Python, which rebuilds and
 re-enters). Nothing is allocated inside.
 
-One step visits the pairs as ``sphere_forces_parallel`` does (chunks of colour 0, 1, 2,
-then the leftover pairs) but integrates on the way: chunk m's sums are complete once
-chunks m−1, m and m+1 are done, so the task that has done chunk c of the last colour
-also finishes chunks c−1, c and c+1 (and those at the two ends next to them): adds their
-wall contacts, integrates them and measures their displacement for the next step's Verlet
-check while they are in cache. The spheres of leftover pairs (``late``, a few dozen) are
-finished after the leftover pairs. Each sphere's force is therefore summed in the same
-order as by ``sphere_forces_*`` followed by ``wall_forces``, and the trajectory is the
-one of the separate pieces (``DESolver.compute_forces``/``advance``), bit for bit; the
-step has three parallel regions instead of four, and no integrator sweep of its own.
+One step is two passes over the chunks of the neighbour list (see
+``geosim.dem.neighbours``). The leftover pairs go first, serially; then the even chunks'
+pairs in parallel; then the odd chunks' pairs, and the task that has done odd chunk k
+also finishes the spheres of chunks k and k+1 (and chunk 0 after chunk 1): their sums are
+complete then, since only chunks k−1 and k write to chunk k. Finishing a chunk adds its
+wall contacts, integrates it and measures its displacement for the next step's Verlet
+check while its data are still in cache. Each sphere's force is therefore summed in the
+order of ``sphere_forces_*`` followed by ``wall_forces``, and the trajectory is the one of
+the separate pieces (``DESolver.compute_forces``/``advance``), bit for bit; the step has
+two parallel regions, and no integrator sweep of its own.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import math
 
 from numba import njit, prange
 
-from geosim.dem._contact_kernels import _chunk, _leftover, sum_wall_forces, wall_range
+from geosim.dem._contact_kernels import chunk_pairs, leftover_pairs, sum_wall_forces, wall_range
 from geosim.dem._integrate_kernels import leapfrog_range
 from geosim.dem._neigh_kernels import (
     _max_of,
@@ -35,156 +35,103 @@ LOOP_NONFINITE = 2
 
 
 @njit(cache=True)
-def _finish(i0, i1, w0, w1, skip, use_skip, pos, vel, angvel, force, torque, radius, mass,
-            inertia, material, active, young, ratio, tanf, beta, eta, damping, wall_point,
-            wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, wall_hist_s, wall_hist_r,
-            wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref):
-    """Wall contacts ``[w0, w1)``, then integration of spheres ``[i0, i1)`` (with
-    ``use_skip``, not those with ``skip[i]``). Returns (largest displacement², bad)."""
-    wall_range(w0, w1, skip, use_skip, pos, vel, angvel, radius, material, young, ratio, tanf,
-               beta, eta, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
-               wall_hist_s, wall_hist_r, with_rolling, trapezoid, dt, force, torque, wall_fc)
-    bad = leapfrog_range(i0, i1, skip, use_skip, pos, vel, angvel, force, torque, mass,
-                         inertia, material, active, damping, gx, gy, gz, dt)
-    return max_disp_range(i0, i1, skip, use_skip, pos, pos_ref, active), bad
+def _finish(lo, hi, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, force, torque,
+            radius, mass, inertia, material, active, young, ratio, tanf, beta, eta, damping,
+            wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, wall_hist_s,
+            wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref, out_disp, out_bad):
+    """Chunks ``lo ≤ m < hi``: wall contacts, integration, and the largest displacement²
+    (``out_disp[m]``) and non-finite flag (``out_bad[m]``) of their spheres."""
+    for m in range(lo, hi):
+        i0 = chunk_sphere_start[m]
+        i1 = chunk_sphere_start[m + 1]
+        wall_range(chunk_wall_start[m], chunk_wall_start[m + 1], pos, vel, angvel, radius,
+                   material, young, ratio, tanf, beta, eta, wall_point, wall_normal, wall_vel,
+                   wall_mat, wall_sphere, wall_id, wall_hist_s, wall_hist_r, with_rolling, trapezoid, dt,
+                   force, torque, wall_fc)
+        out_bad[m] = leapfrog_range(i0, i1, pos, vel, angvel, force, torque, mass, inertia,
+                                    material, active, damping, gx, gy, gz, dt)
+        out_disp[m] = max_disp_range(i0, i1, pos, pos_ref, active)
 
 
 @njit(cache=True, inline="always")
-def _finished_by(c, n_chunks):
-    """Chunks ``[lo, hi)`` finished by the task of chunk c (c ≡ 2 mod 3)."""
-    last = 2 + 3 * ((n_chunks - 3) // 3)
-    lo = 0 if c == 2 else c - 1
-    hi = n_chunks if c == last else min(c + 2, n_chunks)
-    return lo, hi
-
-
-@njit(cache=True)
-def _finish_chunks(lo, hi, chunk_sphere_start, chunk_wall_start, late, pos, vel, angvel,
-                   force, torque, radius, mass, inertia, material, active, young, ratio, tanf,
-                   beta, eta, damping, wall_point, wall_normal, wall_vel, wall_mat,
-                   wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid,
-                   gx, gy, gz, dt, pos_ref, out_disp, out_bad):
-    for m in range(lo, hi):
-        d2, bad = _finish(chunk_sphere_start[m], chunk_sphere_start[m + 1], chunk_wall_start[m],
-                          chunk_wall_start[m + 1], late, True, pos, vel, angvel, force,
-                          torque, radius, mass, inertia, material, active, young, ratio, tanf,
-                          beta, eta, damping, wall_point, wall_normal, wall_vel, wall_mat,
-                          wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc,
-                          with_rolling, trapezoid, gx, gy, gz, dt, pos_ref)
-        out_disp[m] = d2
-        out_bad[m] = bad
-
-
-@njit(cache=True)
-def _finish_late(n_chunks, late_idx, late_wall_lo, late_wall_hi, late, pos, vel, angvel,
-                 force, torque, radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
-                 damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
-                 wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
-                 out_disp, out_bad):
-    """The spheres of leftover pairs, after those pairs: into ``out_disp[n_chunks]``."""
-    m = 0.0
-    b = 0
-    for q in range(late_idx.shape[0]):
-        i = late_idx[q]
-        d2, bad = _finish(i, i + 1, late_wall_lo[q], late_wall_hi[q], late, False,
-                          pos, vel, angvel, force, torque, radius, mass, inertia, material,
-                          active, young, ratio, tanf, beta, eta, damping, wall_point,
-                          wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, wall_hist_s,
-                          wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref)
-        if not d2 <= m:
-            m = d2
-        b = max(b, bad)
-    out_disp[n_chunks] = m
-    out_bad[n_chunks] = b
+def _finished_by(k, n_chunks):
+    """Chunks ``[lo, hi)`` finished by the task of odd chunk k."""
+    return (0 if k == 1 else k), min(k + 2, n_chunks)
 
 
 @njit(cache=True, parallel=True)
 def step_parallel(pos, vel, angvel, force, torque, radius, mass, inertia, material, active,
                   young, ratio, tanf, beta, eta, damping, pair_i, pair_j, chunk_pair_start,
-                  n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid, chunk_sphere_start,
-                  chunk_wall_start, late, late_idx, late_wall_lo, late_wall_hi, wall_point,
-                  wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, n_wc, wall_hist_s, wall_hist_r,
-                  wall_fc, out_wall_force, gx, gy, gz, dt, pos_ref, out_disp, out_bad):
+                  n_chunks, hist_s, hist_r, with_rolling, trapezoid, chunk_sphere_start,
+                  chunk_wall_start, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere,
+                  wall_id, n_wc, wall_hist_s, wall_hist_r, wall_fc, out_wall_force, gx, gy,
+                  gz, dt, pos_ref, out_disp, out_bad):
     """One step: sphere and wall forces and integration (eqs. 4–18, 27–28).
 
     Parameters as in ``sphere_forces_parallel``, ``wall_forces`` and ``leapfrog_parallel``,
-    and from the neighbour list: ``chunk_sphere_start`` (n_chunks + 1,) and
+    and from the neighbour list ``chunk_sphere_start`` (n_chunks + 1,) and
     ``chunk_wall_start`` (n_chunks + 1,), each chunk's spheres and wall contacts;
-    ``late`` (n,) bool, the spheres of leftover pairs, ``late_idx`` (n_late,) their
-    indices and ``[late_wall_lo[q], late_wall_hi[q])`` their wall contacts; ``wall_fc``
-    (n_wc, 3) scratch. ``out_disp`` (n_chunks + 1,) receives each chunk's (and, last, the
-    late spheres') largest ``|x − x_ref|²`` after the step, ``out_bad`` whether a position
+    ``wall_fc`` (n_wc, 3) is scratch. ``out_disp`` (n_chunks,) receives each chunk's
+    largest ``|x − x_ref|²`` after the step, ``out_bad`` (n_chunks,) whether a position
     there is not finite.
     """
-    for colour in range(2):
-        for t in prange((n_chunks - colour + 2) // 3):
-            _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
-                   beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s,
-                   hist_r, with_rolling, trapezoid, dt, force, torque)
-    for t in prange(n_chunks // 3):
-        c = 2 + 3 * t
-        _chunk(c, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-               pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid, dt,
-               force, torque)
-        lo, hi = _finished_by(c, n_chunks)
-        _finish_chunks(lo, hi, chunk_sphere_start, chunk_wall_start, late, pos, vel, angvel,
-                       force, torque, radius, mass, inertia, material, active, young, ratio,
-                       tanf, beta, eta, damping, wall_point, wall_normal, wall_vel, wall_mat,
-                       wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid,
-                       gx, gy, gz, dt, pos_ref, out_disp, out_bad)
-    if n_chunks < 3:
-        _finish_chunks(0, n_chunks, chunk_sphere_start, chunk_wall_start, late, pos, vel,
-                       angvel, force, torque, radius, mass, inertia, material, active, young,
-                       ratio, tanf, beta, eta, damping, wall_point, wall_normal, wall_vel,
-                       wall_mat, wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc,
-                       with_rolling, trapezoid, gx, gy, gz, dt, pos_ref, out_disp, out_bad)
-    _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-              pair_j, leftover, hist_s, hist_r, with_rolling, trapezoid, dt, force, torque)
-    _finish_late(n_chunks, late_idx, late_wall_lo, late_wall_hi, late, pos, vel, angvel,
-                 force, torque, radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
-                 damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
-                 wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
-                 out_disp, out_bad)
+    leftover_pairs(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
+                   pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, force, torque)
+    for t in prange((n_chunks + 1) // 2):
+        chunk_pairs(2 * t, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
+                    pair_i, pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, force,
+                    torque)
+    for t in prange(n_chunks // 2):
+        k = 2 * t + 1
+        chunk_pairs(k, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
+                    pair_i, pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, force,
+                    torque)
+        lo, hi = _finished_by(k, n_chunks)
+        _finish(lo, hi, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, force, torque,
+                radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
+                damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
+                wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
+                out_disp, out_bad)
+    if n_chunks == 1:
+        _finish(0, 1, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, force, torque,
+                radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
+                damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
+                wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
+                out_disp, out_bad)
     sum_wall_forces(wall_id, n_wc, wall_fc, out_wall_force)
 
 
 @njit(cache=True)
 def step_serial(pos, vel, angvel, force, torque, radius, mass, inertia, material, active,
                 young, ratio, tanf, beta, eta, damping, pair_i, pair_j, chunk_pair_start,
-                n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid, chunk_sphere_start,
-                chunk_wall_start, late, late_idx, late_wall_lo, late_wall_hi, wall_point,
-                wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, n_wc, wall_hist_s, wall_hist_r,
-                wall_fc, out_wall_force, gx, gy, gz, dt, pos_ref, out_disp, out_bad):
+                n_chunks, hist_s, hist_r, with_rolling, trapezoid, chunk_sphere_start, chunk_wall_start,
+                wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, n_wc,
+                wall_hist_s, wall_hist_r, wall_fc, out_wall_force, gx, gy, gz, dt, pos_ref,
+                out_disp, out_bad):
     """Single-thread twin of :func:`step_parallel` (same order, same sums)."""
-    for colour in range(2):
-        for t in range((n_chunks - colour + 2) // 3):
-            _chunk(colour + 3 * t, pos, vel, angvel, radius, material, young, ratio, tanf,
-                   beta, eta, pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s,
-                   hist_r, with_rolling, trapezoid, dt, force, torque)
-    for t in range(n_chunks // 3):
-        c = 2 + 3 * t
-        _chunk(c, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-               pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid, dt,
-               force, torque)
-        lo, hi = _finished_by(c, n_chunks)
-        _finish_chunks(lo, hi, chunk_sphere_start, chunk_wall_start, late, pos, vel, angvel,
-                       force, torque, radius, mass, inertia, material, active, young, ratio,
-                       tanf, beta, eta, damping, wall_point, wall_normal, wall_vel, wall_mat,
-                       wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid,
-                       gx, gy, gz, dt, pos_ref, out_disp, out_bad)
-    if n_chunks < 3:
-        _finish_chunks(0, n_chunks, chunk_sphere_start, chunk_wall_start, late, pos, vel,
-                       angvel, force, torque, radius, mass, inertia, material, active, young,
-                       ratio, tanf, beta, eta, damping, wall_point, wall_normal, wall_vel,
-                       wall_mat, wall_sphere, wall_id, wall_hist_s, wall_hist_r, wall_fc,
-                       with_rolling, trapezoid, gx, gy, gz, dt, pos_ref, out_disp, out_bad)
-    _leftover(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
-              pair_j, leftover, hist_s, hist_r, with_rolling, trapezoid, dt, force, torque)
-    _finish_late(n_chunks, late_idx, late_wall_lo, late_wall_hi, late, pos, vel, angvel,
-                 force, torque, radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
-                 damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
-                 wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
-                 out_disp, out_bad)
+    leftover_pairs(pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta, pair_i,
+                   pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, force, torque)
+    for t in range((n_chunks + 1) // 2):
+        chunk_pairs(2 * t, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
+                    pair_i, pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, force,
+                    torque)
+    for t in range(n_chunks // 2):
+        k = 2 * t + 1
+        chunk_pairs(k, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
+                    pair_i, pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, force,
+                    torque)
+        lo, hi = _finished_by(k, n_chunks)
+        _finish(lo, hi, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, force, torque,
+                radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
+                damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
+                wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
+                out_disp, out_bad)
+    if n_chunks == 1:
+        _finish(0, 1, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, force, torque,
+                radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
+                damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
+                wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
+                out_disp, out_bad)
     sum_wall_forces(wall_id, n_wc, wall_fc, out_wall_force)
 
 
@@ -192,9 +139,8 @@ def step_serial(pos, vel, angvel, force, torque, radius, mass, inertia, material
 def run_steps(max_steps, parallel, skin, pos_ref, wall_ref,
               pos, vel, angvel, force, torque, radius, mass, inertia, material, active,
               young, ratio, tanf, beta, eta, damping,
-              pair_i, pair_j, chunk_pair_start, n_chunks, leftover, hist_s, hist_r,
-              with_rolling, trapezoid, chunk_sphere_start, chunk_wall_start, late, late_idx,
-              late_wall_lo, late_wall_hi,
+              pair_i, pair_j, chunk_pair_start, n_chunks, hist_s, hist_r,
+              with_rolling, trapezoid, chunk_sphere_start, chunk_wall_start,
               wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id, n_wc,
               wall_hist_s, wall_hist_r, wall_fc, out_wall_force,
               gx, gy, gz, dt, n_blocks, block_f, chunk_disp, chunk_bad):
@@ -204,13 +150,13 @@ def run_steps(max_steps, parallel, skin, pos_ref, wall_ref,
     or a sphere and a wall together more than the skin): then ``LOOP_REBUILD`` is returned
     without stepping. ``LOOP_NONFINITE`` reports a non-finite position after a step.
     The displacements of the check after the first are those measured as each chunk was
-    integrated (``chunk_disp``, (n_chunks + 1,)); the first is a pass of its own over
+    integrated (``chunk_disp``, (n_chunks,)); the first is a pass of its own over
     ``n_blocks`` blocks (``block_f``).
     """
     n_w = wall_point.shape[0]
     for k in range(max_steps):
         if k > 0:
-            d2 = _max_of(chunk_disp, n_chunks + 1)
+            d2 = _max_of(chunk_disp, n_chunks)
         elif parallel:
             d2 = max_displacement_sq_parallel(pos, pos_ref, active, n_blocks, block_f)
         else:
@@ -228,23 +174,21 @@ def run_steps(max_steps, parallel, skin, pos_ref, wall_ref,
         if parallel:
             step_parallel(pos, vel, angvel, force, torque, radius, mass, inertia, material,
                           active, young, ratio, tanf, beta, eta, damping, pair_i, pair_j,
-                          chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid,
-                          chunk_sphere_start, chunk_wall_start, late, late_idx,
-                          late_wall_lo, late_wall_hi, wall_point, wall_normal, wall_vel,
+                          chunk_pair_start, n_chunks, hist_s, hist_r, with_rolling, trapezoid,
+                          chunk_sphere_start, chunk_wall_start, wall_point, wall_normal, wall_vel,
                           wall_mat, wall_sphere, wall_id, n_wc, wall_hist_s, wall_hist_r, wall_fc,
                           out_wall_force, gx, gy, gz, dt, pos_ref, chunk_disp, chunk_bad)
         else:
             step_serial(pos, vel, angvel, force, torque, radius, mass, inertia, material,
                         active, young, ratio, tanf, beta, eta, damping, pair_i, pair_j,
-                        chunk_pair_start, n_chunks, leftover, hist_s, hist_r, with_rolling, trapezoid,
-                        chunk_sphere_start, chunk_wall_start, late, late_idx,
-                        late_wall_lo, late_wall_hi, wall_point, wall_normal, wall_vel,
+                        chunk_pair_start, n_chunks, hist_s, hist_r, with_rolling, trapezoid,
+                        chunk_sphere_start, chunk_wall_start, wall_point, wall_normal, wall_vel,
                         wall_mat, wall_sphere, wall_id, n_wc, wall_hist_s, wall_hist_r, wall_fc,
                         out_wall_force, gx, gy, gz, dt, pos_ref, chunk_disp, chunk_bad)
         for w in range(n_w):
             for c in range(3):
                 wall_point[w, c] += dt * wall_vel[w, c]
-        for c in range(n_chunks + 1):
+        for c in range(n_chunks):
             if chunk_bad[c]:
                 return k + 1, LOOP_NONFINITE
     return max_steps, LOOP_DONE

@@ -138,9 +138,9 @@ def search_pairs(pos, radius, active, lo, inv_h, dims, axes, cell_start, sorted_
 
 
 @njit(cache=True, parallel=True)
-def compact_pairs(n_sb, buf_start, buf, seg_start, out_i, out_j):
+def compact_pairs(n_sb, buf_start, buf, seg_start, out_j):
     """Copy the block buffers of :func:`search_pairs` into the owner segments
-    ``[seg_start[i], seg_start[i+1])``, partners sorted by index."""
+    ``out_j[seg_start[i]:seg_start[i+1]]``, partners sorted by index (the canonical list)."""
     n = seg_start.shape[0] - 1
     for b in prange(n_sb):
         i0 = b * n // n_sb
@@ -157,50 +157,154 @@ def compact_pairs(n_sb, buf_start, buf, seg_start, out_i, out_j):
                     out_j[c + 1] = out_j[c]
                     c -= 1
                 out_j[c + 1] = v
-            for a in range(seg_start[i], seg_start[i + 1]):
-                out_i[a] = i
+
+
+@njit(cache=True)
+def pair_spans(seg_start, pair_j, out_hist):
+    """Histogram of the index distance ``|j − i|`` of the pairs (``out_hist`` (n + 1,))."""
+    out_hist[:] = 0
+    n = seg_start.shape[0] - 1
+    for i in range(n):
+        for p in range(seg_start[i], seg_start[i + 1]):
+            out_hist[abs(pair_j[p] - i)] += 1
 
 
 @njit(cache=True, inline="always")
-def _find(seg_start, pair_j, owner, partner):
+def _bucket(c, j, sphere_start, n_chunks):
+    """Force-loop bucket of a pair with owner in chunk c and partner j: ``k + 1`` for
+    chunk k = min(c, chunk of j) when the two chunks are the same or adjacent, 0
+    (leftover) else."""
+    if j >= sphere_start[c]:
+        if j < sphere_start[c + 1]:
+            return c + 1
+        if c + 2 <= n_chunks and j < sphere_start[c + 2]:
+            return c + 1
+        return 0
+    if c >= 1 and j >= sphere_start[c - 1]:
+        return c
+    return 0
+
+
+@njit(cache=True, parallel=True)
+def processing_order(seg_start, canon_j, sphere_start, n_chunks, out_pair_i, out_pair_j,
+                     out_slot, out_chunk_pair_start):
+    """Lay the pairs out in the order the force loop visits them.
+
+    The canonical list (owner segments ``seg_start``, partners ``canon_j``) is sorted
+    stably by bucket: first the leftover pairs (spheres more than one chunk apart), then
+    chunk by chunk the pairs whose lower-chunk sphere lies in chunk k. The force loop
+    streams ``[out_chunk_pair_start[k+1], out_chunk_pair_start[k+2])`` for chunk k
+    (``[0, out_chunk_pair_start[1])`` for the leftover); chunk k writes only spheres of
+    chunks k and k+1. ``out_slot[c]`` is the position of canonical pair c.
+
+    Bucket k+1 holds the pairs of owners in chunk k with partners in chunks k and k+1,
+    then those of owners in chunk k+1 with partners in chunk k, so each owner chunk
+    writes three runs whose places follow from per-chunk counts: two passes in parallel
+    over the owner chunks.
+
+    Parameters
+    ----------
+    seg_start : int64 (n + 1,); canon_j : int32 (n_pairs,)
+    sphere_start : int64 (n_chunks + 1,)
+    out_pair_i, out_pair_j : int32 (n_pairs,); out_slot : int32 (n_pairs,)
+    out_chunk_pair_start : int64 (n_chunks + 2,)
+    """
+    n_left = np.zeros(n_chunks, np.int64)
+    n_back = np.zeros(n_chunks, np.int64)
+    n_fwd = np.zeros(n_chunks, np.int64)
+    for c in prange(n_chunks):
+        a = 0
+        b = 0
+        f = 0
+        for i in range(sphere_start[c], sphere_start[c + 1]):
+            for p in range(seg_start[i], seg_start[i + 1]):
+                k = _bucket(c, canon_j[p], sphere_start, n_chunks)
+                if k == 0:
+                    a += 1
+                elif k == c:
+                    b += 1
+                else:
+                    f += 1
+        n_left[c] = a
+        n_back[c] = b
+        n_fwd[c] = f
+    cps = out_chunk_pair_start
+    cps[0] = 0
+    cps[1] = 0
+    for c in range(n_chunks):
+        cps[1] += n_left[c]
+    for k in range(n_chunks):
+        nb = n_back[k + 1] if k + 1 < n_chunks else 0
+        cps[k + 2] = cps[k + 1] + n_fwd[k] + nb
+    left_at = np.empty(n_chunks, np.int64)
+    total = 0
+    for c in range(n_chunks):
+        left_at[c] = total
+        total += n_left[c]
+    for c in prange(n_chunks):
+        ql = left_at[c]
+        qf = cps[c + 1]
+        qb = cps[c] + n_fwd[c - 1] if c >= 1 else 0
+        for i in range(sphere_start[c], sphere_start[c + 1]):
+            for p in range(seg_start[i], seg_start[i + 1]):
+                j = canon_j[p]
+                k = _bucket(c, j, sphere_start, n_chunks)
+                if k == 0:
+                    at = ql
+                    ql += 1
+                elif k == c:
+                    at = qb
+                    qb += 1
+                else:
+                    at = qf
+                    qf += 1
+                out_pair_i[at] = i
+                out_pair_j[at] = j
+                out_slot[p] = at
+
+
+@njit(cache=True, inline="always")
+def _find(seg_start, pair_j, slot, owner, partner):
+    """Position of pair (owner, partner) in a list laid out by :func:`processing_order`
+    (binary search in the owner's canonical segment), or -1."""
     lo = seg_start[owner]
     hi = seg_start[owner + 1]
     while lo < hi:
         mid = (lo + hi) // 2
-        v = pair_j[mid]
+        q = slot[mid]
+        v = pair_j[q]
         if v < partner:
             lo = mid + 1
         elif v > partner:
             hi = mid
         else:
-            return mid
+            return q
     return -1
 
 
 @njit(cache=True, parallel=True)
-def transfer_history(seg_start, pair_j, perm, old_seg_start, old_pair_j, old_hs, old_hr,
-                     out_hs, out_hr, with_rolling):
+def transfer_history(pair_i, pair_j, perm, old_seg_start, old_pair_j, old_slot, old_hs,
+                     old_hr, out_hs, out_hr, with_rolling):
     """Carry shear force and rolling moment of persisting pairs into the new list.
 
-    ``perm[k]`` is the old index of the sphere now at ``k``. A pair whose owner changed
-    (equal radii reordered) takes the history with the opposite sign (it is stored as
-    acting on the owner). New pairs start from zero.
+    ``perm[k]`` is the old index of the sphere now at ``k``; the old pairs are found
+    through their canonical segments (``old_seg_start``, ``old_slot``). A pair whose owner
+    changed (equal radii reordered) takes the history with the opposite sign (it is
+    stored as acting on the owner). New pairs start from zero.
     """
-    n = seg_start.shape[0] - 1
-    for i in prange(n):
-        oi = perm[i]
-        for p in range(seg_start[i], seg_start[i + 1]):
-            oj = perm[pair_j[p]]
-            sgn = 1.0
-            q = _find(old_seg_start, old_pair_j, oi, oj)
-            if q < 0:
-                q = _find(old_seg_start, old_pair_j, oj, oi)
-                sgn = -1.0
+    for p in prange(pair_i.shape[0]):
+        oi = perm[pair_i[p]]
+        oj = perm[pair_j[p]]
+        sgn = 1.0
+        q = _find(old_seg_start, old_pair_j, old_slot, oi, oj)
+        if q < 0:
+            q = _find(old_seg_start, old_pair_j, old_slot, oj, oi)
+            sgn = -1.0
+        for c in range(3):
+            out_hs[p, c] = sgn * old_hs[q, c] if q >= 0 else 0.0
+        if with_rolling:
             for c in range(3):
-                out_hs[p, c] = sgn * old_hs[q, c] if q >= 0 else 0.0
-            if with_rolling:
-                for c in range(3):
-                    out_hr[p, c] = sgn * old_hr[q, c] if q >= 0 else 0.0
+                out_hr[p, c] = sgn * old_hr[q, c] if q >= 0 else 0.0
 
 
 @njit(cache=True)
@@ -261,17 +365,15 @@ def transfer_wall_history(sphere, wall, n_wc, perm, old_sphere, old_wall, n_old,
 @njit(cache=True, inline="always")
 def _max_disp_block(b, pos, pos_ref, active, n_blocks):
     n = pos.shape[0]
-    return max_disp_range(b * n // n_blocks, (b + 1) * n // n_blocks, active, False, pos,
-                          pos_ref, active)
+    return max_disp_range(b * n // n_blocks, (b + 1) * n // n_blocks, pos, pos_ref, active)
 
 
 @njit(cache=True, inline="always")
-def max_disp_range(i0, i1, skip, use_skip, pos, pos_ref, active):
-    """``max |x − x_ref|²`` over the active spheres ``i0 ≤ i < i1`` (with ``use_skip``, not
-    those with ``skip[i]``); NaN propagates."""
+def max_disp_range(i0, i1, pos, pos_ref, active):
+    """``max |x − x_ref|²`` over the active spheres ``i0 ≤ i < i1``; NaN propagates."""
     m = 0.0
     for i in range(i0, i1):
-        if active[i] and not (use_skip and skip[i]):
+        if active[i]:
             dx = pos[i, 0] - pos_ref[i, 0]
             dy = pos[i, 1] - pos_ref[i, 1]
             dz = pos[i, 2] - pos_ref[i, 2]

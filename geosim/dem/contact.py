@@ -23,11 +23,10 @@ def add_sphere_forces(state: DEState, materials: Materials, nl: NeighbourList,
     m = materials
     kernel = K.sphere_forces_parallel if parallel else K.sphere_forces_serial
     kernel(state.pos, state.vel, state.angvel, state.radius, state.material,
-                    m.young, m.stiffness_ratio, m.tan_friction, m.rolling_stiffness,
-                    m.rolling_plastic, nl.pair_i, nl.pair_j, nl.chunk_pair_start, nl.n_chunks,
-                    nl.leftover, nl.hist_s, nl.hist_r, nl.with_rolling, bool(trapezoidal),
-                    float(dt),
-                    state.force, state.torque)
+           m.young, m.stiffness_ratio, m.tan_friction, m.rolling_stiffness,
+           m.rolling_plastic, nl.pair_i, nl.pair_j, nl.chunk_pair_start, nl.n_chunks,
+           nl.hist_s, nl.hist_r, nl.with_rolling, bool(trapezoidal), float(dt), state.force,
+           state.torque)
 
 
 def add_wall_forces(state: DEState, materials: Materials, nl: NeighbourList, walls: Walls,

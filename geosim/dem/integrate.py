@@ -70,8 +70,8 @@ def critical_time_step(state: DEState, materials: Materials, nl: NeighbourList |
         wm = walls.material if walls is not None else np.zeros(1, np.int32)
         K.gerschgorin_rates(state.radius, state.mass, state.inertia, state.material, act,
                             m.young, m.stiffness_ratio, m.tan_friction, m.rolling_stiffness,
-                            m.rolling_plastic, nl.pair_i, nl.pair_j, ws, nl.wall_id,
-                            ws.shape[0], wm, rate)
+                            m.rolling_plastic, nl.pair_i, nl.pair_j, nl.chunk_pair_start,
+                            nl.n_chunks, ws, nl.wall_id, ws.shape[0], wm, rate)
         lam = float(np.max(rate))
     return np.inf if lam <= 0 else 2.0 / np.sqrt(lam)
 

@@ -5,12 +5,14 @@ closer than ``r + skin``. It is rebuilt only when a sphere has moved more than h
 skin (or a wall plus a sphere together more than the skin) since the last build; shear
 forces and rolling moments of pairs that persist are carried over.
 
-For two threads without write races, spheres are split into ``n_chunks`` index ranges that
+For threads without write races, spheres are split into ``n_chunks`` index ranges that
 are wider than the index distance of almost every pair (the grid orders spheres along the
-longest axis of the packing); the force loop then runs the chunks in three colours
-(``c mod 3``), so two chunks running at once never touch the same sphere. The few pairs
-that span more than one chunk (``leftover``) are done serially. The result does not depend
-on the number of threads.
+longest axis of the packing). Each pair belongs to the lower of the chunks of its two
+spheres, and the pairs are stored in that order (``chunk_pair_start``), so the force loop
+streams them chunk by chunk, and chunk k writes only spheres of chunks k and k+1: the even
+chunks run at once, then the odd ones, two passes per step. The few pairs whose spheres
+lie more than one chunk apart (the leftover, stored first) are done serially before.
+The result does not depend on the number of threads.
 """
 
 from __future__ import annotations
@@ -45,23 +47,28 @@ class NeighbourList:
     Attributes
     ----------
     pair_i, pair_j : int32 (n_pairs,)
-        Owner and partner; ``pair_i`` is non-decreasing, partners sorted within a segment.
-    seg_start : int64 (n + 1,)
+        Owner (the larger sphere) and partner, in force-loop order: the leftover pairs,
+        then chunk by chunk (see :func:`_neigh_kernels.processing_order`).
     hist_s, hist_r : float64 (n_pairs, 3)
         Shear force and rolling moment on the owner.
+    seg_start : int64 (n + 1,); pair_slot : int32 (n_pairs,)
+        The canonical list, for look-ups: owner i's pairs, sorted by partner, are at
+        ``pair_slot[seg_start[i]:seg_start[i+1]]``.
+    n_chunks : int
+    chunk_sphere_start : int64 (n_chunks + 1,)
+        Chunk k holds spheres ``[chunk_sphere_start[k], chunk_sphere_start[k+1])``.
+    chunk_pair_start : int64 (n_chunks + 2,)
+        Leftover pairs ``[0, chunk_pair_start[1])``; chunk k's ``[chunk_pair_start[k+1],
+        chunk_pair_start[k+2])``.
     wall_sphere, wall_id : int32 (n_wc,), sorted by sphere
     wall_hist_s, wall_hist_r : float64 (n_wc, 3)
-    n_chunks : int; leftover : int64 (n_left,)
-    chunk_sphere_start, chunk_wall_start : int64 (n_chunks + 1,)
-        Spheres ``[chunk_sphere_start[c], chunk_sphere_start[c+1])`` form chunk c; their
-        wall contacts are ``[chunk_wall_start[c], chunk_wall_start[c+1])``.
-    late : bool (n,); late_idx : int64 (n_late,); late_wall_lo, late_wall_hi : int64 (n_late,)
-        Spheres of leftover pairs (the fused loop integrates them after those pairs), and
-        the wall contacts ``[late_wall_lo[q], late_wall_hi[q])`` of each.
-    wall_fc : float64 (n_wc, 3); chunk_disp : float64 (n_chunks + 1,);
-    chunk_bad : int64 (n_chunks + 1,)
-        Scratch of the force loops: each wall contact's force on its sphere; each chunk's
-        (and the late spheres') largest displacement² since the build and non-finite flag.
+    chunk_wall_start : int64 (n_chunks + 1,)
+        Wall contacts of the spheres of chunk k.
+    wall_fc : float64 (n_wc, 3); chunk_disp : float64 (n_chunks,);
+    chunk_bad : int64 (n_chunks,)
+        Scratch of the force loops: each wall contact's force on its sphere (summed onto
+        the walls in contact order); each chunk's largest displacement² since the build
+        and non-finite flag.
     n_builds : int
     """
 
@@ -77,6 +84,7 @@ class NeighbourList:
         self.pair_i = np.zeros(0, np.int32)
         self.pair_j = np.zeros(0, np.int32)
         self.seg_start = np.zeros(1, np.int64)
+        self.pair_slot = np.zeros(0, np.int32)
         self.hist_s = np.zeros((0, 3))
         self.hist_r = np.zeros((1, 3))
         self.wall_sphere = np.zeros(0, np.int32)
@@ -91,6 +99,24 @@ class NeighbourList:
         self._block = np.zeros(N_BLOCKS)
         self._pairs_per_sphere = 8.0  # first guess for the search buffers
         self._dirty = True
+
+    def __setstate__(self, state: dict) -> None:
+        """Unpickle; a list pickled before pairs were stored in force-loop order (no
+        ``pair_slot``) is canonical: it is read as one chunk of leftover pairs, which the
+        loops do serially, and rebuilt at the next :meth:`update`."""
+        self.__dict__.update(state)
+        if "pair_slot" not in state:
+            n = self.seg_start.shape[0] - 1
+            self.pair_slot = np.arange(self.n_pairs, dtype=np.int32)
+            self.n_chunks = 1
+            self.chunk_pair_start = np.array([0, self.n_pairs, self.n_pairs], np.int64)
+            self.chunk_sphere_start = np.array([0, n], np.int64)
+            self.chunk_wall_start = np.array([0, self.n_wc], np.int64)
+            self.chunk_disp = np.zeros(1)
+            self.chunk_bad = np.zeros(1, np.int64)
+            for k in ("leftover", "late", "late_idx", "late_wall_lo", "late_wall_hi"):
+                self.__dict__.pop(k, None)
+            self._dirty = True
 
     # ------------------------------------------------------------------ criteria
     def invalidate(self) -> None:
@@ -157,19 +183,26 @@ class NeighbourList:
             self.n_sorts += 1
             K.bin_spheres(state.pos, state.active, lo, 1.0 / h, dims, axes, cell,
                           cell_start, order)
-        seg_start, pair_i, pair_j = self._search(state, lo, 1.0 / h, dims, axes, cell_start,
-                                                 order)
+        seg_start, canon_j = self._search(state, lo, 1.0 / h, dims, axes, cell_start, order)
         n_pairs = int(seg_start[-1])
+        self._chunk(n, seg_start, canon_j)
+        pair_i = np.empty(n_pairs, np.int32)
+        pair_j = np.empty(n_pairs, np.int32)
+        slot = np.empty(n_pairs, np.int32)
+        chunk_pair_start = np.empty(self.n_chunks + 2, np.int64)
+        K.processing_order(seg_start, canon_j, self.chunk_sphere_start, self.n_chunks, pair_i,
+                           pair_j, slot, chunk_pair_start)
         hist_s = np.zeros((n_pairs, 3))
         hist_r = np.zeros((n_pairs if self.with_rolling else 1, 3))
         if self.n_pairs and self.seg_start.shape[0] == n + 1:
-            K.transfer_history(seg_start, pair_j, perm, self.seg_start, self.pair_j,
-                               self.hist_s, self.hist_r, hist_s, hist_r, self.with_rolling)
+            K.transfer_history(pair_i, pair_j, perm, self.seg_start, self.pair_j,
+                               self.pair_slot, self.hist_s, self.hist_r, hist_s, hist_r,
+                               self.with_rolling)
         self._build_walls(state, walls, perm)
-        self.pair_i, self.pair_j, self.seg_start = pair_i, pair_j, seg_start
+        self.pair_i, self.pair_j, self.seg_start, self.pair_slot = pair_i, pair_j, seg_start, slot
+        self.chunk_pair_start = chunk_pair_start
         self.hist_s, self.hist_r, self.n_pairs = hist_s, hist_r, n_pairs
-        self._chunk(n)
-        self._fused_layout(n)
+        self._chunk_walls()
         self.pos_ref = state.pos.copy()
         self.wall_ref = walls.point.copy() if walls is not None else np.zeros((0, 3))
         self.n_builds += 1
@@ -177,8 +210,8 @@ class NeighbourList:
 
     def _search(self, state: DEState, lo, inv_h, dims, axes, cell_start, order):
         """Candidate pairs by one cell search into per-block buffers sized from the last
-        build (a second search only when a block overflows, or at the first build):
-        ``seg_start``, ``pair_i``, ``pair_j``."""
+        build (a second search only when a block overflows, or at the first build): owner
+        segments ``seg_start`` and the partners ``canon_j``, sorted within each."""
         n = state.n
         n_sb = max(1, min(256, n // 128))
         bounds = (np.arange(n_sb + 1, dtype=np.int64) * n) // n_sb
@@ -197,11 +230,10 @@ class NeighbourList:
         seg_start = np.zeros(n + 1, np.int64)
         np.cumsum(count, out=seg_start[1:])
         n_pairs = int(seg_start[-1])
-        pair_i = np.empty(n_pairs, np.int32)
-        pair_j = np.empty(n_pairs, np.int32)
-        K.compact_pairs(n_sb, buf_start, buf, seg_start, pair_i, pair_j)
+        canon_j = np.empty(n_pairs, np.int32)
+        K.compact_pairs(n_sb, buf_start, buf, seg_start, canon_j)
         self._pairs_per_sphere = max(1.0, n_pairs / max(1, state.n_active))
-        return seg_start, pair_i, pair_j
+        return seg_start, canon_j
 
     def _build_walls(self, state: DEState, walls: Walls | None, perm: np.ndarray) -> None:
         if walls is None or walls.n == 0:
@@ -229,59 +261,44 @@ class NeighbourList:
         self.wall_hist_s, self.wall_hist_r, self.n_wc = hs, hr, k
         self.wall_fc = np.zeros((k, 3))
 
-    def _chunk(self, n: int) -> None:
-        if self.n_pairs == 0:
-            self.n_chunks = 1
-            self.leftover = np.zeros(0, np.int64)
-            self.chunk_pair_start = np.zeros(2, np.int64)
-            return
-        span = np.abs(self.pair_j.astype(np.int64) - self.pair_i)
-        width = int(np.quantile(span, 0.999)) + 1
-        n_ch = max(1, n // width)
-        if n_ch >= 6:
-            n_ch -= n_ch % 6  # balanced over 3 colours x 2 threads
+    def _chunk(self, n: int, seg_start: np.ndarray, canon_j: np.ndarray) -> None:
+        """Chunks at least as wide as the index distance of 99.9 % of the pairs; their
+        number a multiple of 4 (two colours × two threads) from 4 on."""
+        n_pairs = canon_j.shape[0]
+        n_ch = 1
+        if n_pairs:
+            hist = np.empty(n + 1, np.int64)
+            K.pair_spans(seg_start, canon_j, hist)
+            k = int(np.ceil(0.999 * n_pairs))  # the k-th smallest span (1-based)
+            width = int(np.searchsorted(np.cumsum(hist), k)) + 1
+            n_ch = max(1, n // width)
+            if n_ch >= 4:
+                n_ch -= n_ch % 4
         self.n_chunks = n_ch
-        ci = ((self.pair_i.astype(np.int64) + 1) * n_ch - 1) // n
-        cj = ((self.pair_j.astype(np.int64) + 1) * n_ch - 1) // n
-        self.leftover = np.flatnonzero(np.abs(ci - cj) > 1).astype(np.int64)
-        starts = (np.arange(n_ch + 1, dtype=np.int64) * n) // n_ch
-        self.chunk_pair_start = self.seg_start[starts].copy()
-
-    def _fused_layout(self, n: int) -> None:
-        """Sphere and wall-contact range of each chunk, and the spheres of leftover pairs,
-        for the fused loop (``_loop_kernels``)."""
-        n_ch = self.n_chunks
         self.chunk_sphere_start = (np.arange(n_ch + 1, dtype=np.int64) * n) // n_ch
+
+    def _chunk_walls(self) -> None:
+        """Wall-contact range of each chunk, and the fused loop's per-chunk scratch."""
         ws = self.wall_sphere[: self.n_wc]
         self.chunk_wall_start = np.searchsorted(ws, self.chunk_sphere_start).astype(np.int64)
-        self.late = np.zeros(n, np.bool_)
-        self.late[self.pair_i[self.leftover]] = True
-        self.late[self.pair_j[self.leftover]] = True
-        self.late_idx = np.flatnonzero(self.late).astype(np.int64)
-        self.late_wall_lo = np.searchsorted(ws, self.late_idx, "left").astype(np.int64)
-        self.late_wall_hi = np.searchsorted(ws, self.late_idx, "right").astype(np.int64)
-        self.chunk_disp = np.zeros(n_ch + 1)
-        self.chunk_bad = np.zeros(n_ch + 1, np.int64)
+        self.chunk_disp = np.zeros(self.n_chunks)
+        self.chunk_bad = np.zeros(self.n_chunks, np.int64)
 
     def _no_chunks(self, n: int) -> None:
         self.n_chunks = 1
-        self.leftover = np.zeros(0, np.int64)
-        self.chunk_pair_start = np.zeros(2, np.int64)
+        self.chunk_pair_start = np.zeros(3, np.int64)
         self.chunk_sphere_start = np.array([0, n], np.int64)
         self.chunk_wall_start = np.zeros(2, np.int64)
-        self.late = np.zeros(n, np.bool_)
-        self.late_idx = np.zeros(0, np.int64)
-        self.late_wall_lo = np.zeros(0, np.int64)
-        self.late_wall_hi = np.zeros(0, np.int64)
         self.wall_fc = np.zeros((0, 3))
-        self.chunk_disp = np.zeros(2)
-        self.chunk_bad = np.zeros(2, np.int64)
+        self.chunk_disp = np.zeros(1)
+        self.chunk_bad = np.zeros(1, np.int64)
 
     def _set_empty(self, state: DEState, walls: Walls | None) -> None:
         n = state.n
         self.pair_i = np.zeros(0, np.int32)
         self.pair_j = np.zeros(0, np.int32)
         self.seg_start = np.zeros(n + 1, np.int64)
+        self.pair_slot = np.zeros(0, np.int32)
         self.hist_s = np.zeros((0, 3))
         self.hist_r = np.zeros((1, 3))
         self.n_pairs = 0

@@ -148,7 +148,8 @@ def test_serial_and_parallel_kernels_agree_bitwise(trapezoidal):
 
 def _walled_run(parallel, fused, steps=40, trapezoidal=False):
     """A settling box of 3000 spheres (two materials, rolling), stepped by the fused loop
-    (``DESolver.step``) or by its pieces one step at a time."""
+    (``DESolver.step``) or by its pieces one step at a time; returns the solver and (for
+    the pieces) the most leftover pairs of a build, 0 for the fused loop."""
     rng = np.random.default_rng(5)
     n = 3000
     box = np.array([2.0, 0.5, 0.5])
@@ -159,26 +160,28 @@ def _walled_run(parallel, fused, steps=40, trapezoidal=False):
     walls = dem.box_walls([0, 0, 0], box, top=False)
     sol = dem.DESolver(s, MATS, walls, dt=2e-5, skin=0.003, parallel=parallel,
                        trapezoidal=trapezoidal)
+    n_left = 0
     if fused:
         sol.step(steps)
     else:
         for _ in range(steps):
             sol.update_neighbours()
+            n_left = max(n_left, int(sol.nl.chunk_pair_start[1]))
             sol.compute_forces()
             sol.advance()
-    return sol
+    return sol, n_left
 
 
 @pytest.mark.parametrize("trapezoidal", [False, True], ids=["default", "trapezoidal"])
 def test_fused_loop_equals_its_pieces_bitwise(trapezoidal):
-    """``DESolver.step`` integrates each chunk inside the force loop and the spheres of
-    leftover pairs after those pairs; every sum must still run in the order of
-    ``compute_forces`` + ``advance``, serial or parallel, walls included."""
-    ref = _walled_run(parallel=False, fused=False, trapezoidal=trapezoidal)
+    """``DESolver.step`` integrates each chunk inside the force loop, once the pairs that
+    write to it are done; every sum must still run in the order of ``compute_forces`` +
+    ``advance``, serial or parallel, walls included."""
+    ref, n_left = _walled_run(parallel=False, fused=False, trapezoidal=trapezoidal)
     nl = ref.nl
-    assert nl.n_chunks >= 6 and nl.leftover.size > 0 and nl.n_wc > 0 and nl.n_builds > 1
+    assert nl.n_chunks >= 6 and n_left > 0 and nl.n_wc > 0 and nl.n_builds > 1
     for parallel in (False, True):
-        sol = _walled_run(parallel=parallel, fused=True, trapezoidal=trapezoidal)
+        sol, _ = _walled_run(parallel=parallel, fused=True, trapezoidal=trapezoidal)
         assert sol.nl.n_builds == nl.n_builds
         for name in ("pos", "vel", "angvel"):
             assert np.array_equal(getattr(sol.state, name), getattr(ref.state, name)), name
