@@ -5,13 +5,14 @@ re-enters). Nothing is allocated inside.
 One step is two passes over the chunks of the neighbour list (see
 ``geosim.dem.neighbours``). The leftover pairs go first, serially; then the even chunks'
 pairs in parallel; then the odd chunks' pairs, and the task that has done odd chunk k
-also finishes the spheres of chunks k and k+1 (and chunk 0 after chunk 1): their sums are
-complete then, since only chunks k−1 and k write to chunk k. Finishing a chunk adds its
-wall contacts, integrates it and measures its displacement for the next step's Verlet
-check while its data are still in cache. Each sphere's force is therefore summed in the
-order of ``sphere_forces_*`` followed by ``wall_forces``, and the trajectory is the one of
-the separate pieces (``DESolver.compute_forces``/``advance``), bit for bit; the step has
-two parallel regions, and no integrator sweep of its own.
+also finishes the spheres of chunks k and k+1: their sums are complete then, since only
+chunks k−1 and k write to chunk k. Chunk 0, complete after the first pass, is finished by
+the last odd task, so that each thread's half of the tasks finishes half of the chunks.
+Finishing a chunk adds its wall contacts, integrates it and measures its displacement for
+the next step's Verlet check while its data are still in cache. Each sphere's force is
+therefore summed in the order of ``sphere_forces_*`` followed by ``wall_forces``, and the
+trajectory is the one of the separate pieces (``DESolver.compute_forces``/``advance``),
+bit for bit; the step has two parallel regions, and no integrator sweep of its own.
 """
 
 from __future__ import annotations
@@ -55,8 +56,9 @@ def _finish(lo, hi, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, forc
 
 @njit(cache=True, inline="always")
 def _finished_by(k, n_chunks):
-    """Chunks ``[lo, hi)`` finished by the task of odd chunk k."""
-    return (0 if k == 1 else k), min(k + 2, n_chunks)
+    """Chunks ``[lo, hi)`` finished by the task of odd chunk k, and whether it also
+    finishes chunk 0 (the last odd task does)."""
+    return k, min(k + 2, n_chunks), k + 2 >= n_chunks
 
 
 @njit(cache=True, parallel=True)
@@ -86,12 +88,18 @@ def step_parallel(pos, vel, angvel, force, torque, radius, mass, inertia, materi
         chunk_pairs(k, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
                     pair_i, pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, force,
                     torque)
-        lo, hi = _finished_by(k, n_chunks)
+        lo, hi, first = _finished_by(k, n_chunks)
         _finish(lo, hi, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, force, torque,
                 radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
                 damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
                 wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
                 out_disp, out_bad)
+        if first:
+            _finish(0, 1, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, force,
+                    torque, radius, mass, inertia, material, active, young, ratio, tanf, beta,
+                    eta, damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere,
+                    wall_id, wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx,
+                    gy, gz, dt, pos_ref, out_disp, out_bad)
     if n_chunks == 1:
         _finish(0, 1, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, force, torque,
                 radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
@@ -120,12 +128,18 @@ def step_serial(pos, vel, angvel, force, torque, radius, mass, inertia, material
         chunk_pairs(k, pos, vel, angvel, radius, material, young, ratio, tanf, beta, eta,
                     pair_i, pair_j, chunk_pair_start, hist_s, hist_r, with_rolling, trapezoid, dt, force,
                     torque)
-        lo, hi = _finished_by(k, n_chunks)
+        lo, hi, first = _finished_by(k, n_chunks)
         _finish(lo, hi, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, force, torque,
                 radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,
                 damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere, wall_id,
                 wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx, gy, gz, dt, pos_ref,
                 out_disp, out_bad)
+        if first:
+            _finish(0, 1, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, force,
+                    torque, radius, mass, inertia, material, active, young, ratio, tanf, beta,
+                    eta, damping, wall_point, wall_normal, wall_vel, wall_mat, wall_sphere,
+                    wall_id, wall_hist_s, wall_hist_r, wall_fc, with_rolling, trapezoid, gx,
+                    gy, gz, dt, pos_ref, out_disp, out_bad)
     if n_chunks == 1:
         _finish(0, 1, chunk_sphere_start, chunk_wall_start, pos, vel, angvel, force, torque,
                 radius, mass, inertia, material, active, young, ratio, tanf, beta, eta,

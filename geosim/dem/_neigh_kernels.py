@@ -32,6 +32,32 @@ def _cell_range(x, reach, lo, inv_h, d):
 
 
 @njit(cache=True)
+def active_bounds(pos, active, out_lo, out_hi):
+    """Bounding box of the active spheres' centres into ``out_lo``/``out_hi`` (3,), in
+    one pass (numpy's ``min(axis=0)`` on an (n, 3) array strides: ten times slower); NaN
+    if a coordinate is NaN, as numpy's. Returns the number of active spheres."""
+    k = 0
+    nan = False
+    for c in range(3):
+        out_lo[c] = math.inf
+        out_hi[c] = -math.inf
+    for i in range(pos.shape[0]):
+        if active[i]:
+            k += 1
+            for c in range(3):
+                x = pos[i, c]
+                nan |= x != x
+                if x < out_lo[c]:
+                    out_lo[c] = x
+                if x > out_hi[c]:
+                    out_hi[c] = x
+    if nan:
+        out_lo[:] = math.nan
+        out_hi[:] = math.nan
+    return k
+
+
+@njit(cache=True)
 def bin_spheres(pos, active, lo, inv_h, dims, axes, out_cell, out_cell_start, out_sorted):
     """Counting sort of the active spheres into a cell grid.
 

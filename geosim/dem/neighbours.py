@@ -147,13 +147,13 @@ class NeighbourList:
     # ------------------------------------------------------------------ build
     def _grid(self, state: DEState):
         act = state.active
-        p = state.pos[act]
-        r = state.radius[act]
-        lo = p.min(axis=0) - 1e-9
-        hi = p.max(axis=0) + 1e-9
+        lo = np.empty(3)
+        hi = np.empty(3)
+        n_act = K.active_bounds(state.pos, act, lo, hi)
+        lo -= 1e-9
+        hi += 1e-9
         ext = hi - lo
-        h = 2.0 * float(np.median(r)) + self.skin
-        n_act = p.shape[0]
+        h = 2.0 * float(np.median(state.radius[act])) + self.skin
         # keep the grid at most ~4 cells per sphere (sparse clouds, deposition)
         while np.prod(np.floor(ext / h) + 1) > 4 * n_act + 64:
             h *= 1.26
