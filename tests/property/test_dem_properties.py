@@ -217,3 +217,53 @@ def test_history_survives_rebuild_and_spatial_sort():
         assert np.array_equal(nl.hist_r[p], hr)
         n_checked += bool(np.any(hs != 0))
     assert n_checked > 10
+
+
+def test_list_pickled_in_canonical_order_still_steps_and_keeps_its_history():
+    """A neighbour list pickled before pairs were stored in force-loop order (pairs sorted
+    by owner and partner, no ``pair_slot``, a ``leftover`` index) is read as one chunk of
+    leftover pairs: its forces are those of the current layout up to round-off, and its
+    next update rebuilds it with the history carried over."""
+    import pickle
+
+    rng = np.random.default_rng(3)
+    n = 3000
+    pos = rng.random((n, 3)) * np.array([2.0, 0.6, 0.6])
+    s = dem.make_state(pos, 0.03 * (1 + 0.2 * rng.random(n)), MATS,
+                       vel=rng.normal(size=(n, 3)), angvel=rng.normal(size=(n, 3)))
+    nl = dem.NeighbourList(0.005, with_rolling=True)
+    nl.build(s)
+    dem.add_sphere_forces(s, MATS, nl, 1e-5)  # some history
+    assert nl.n_chunks >= 6 and np.abs(nl.hist_s).max() > 0
+    old = pickle.loads(pickle.dumps(nl))
+    canon = nl.pair_slot.astype(np.int64)  # old layout: canonical order
+    st = dict(old.__dict__)
+    for k in ("pair_i", "pair_j", "hist_s", "hist_r"):
+        st[k] = st[k][canon].copy()
+    for k in ("pair_slot", "chunk_sphere_start", "chunk_wall_start"):
+        del st[k]
+    st["chunk_pair_start"] = np.zeros(nl.n_chunks + 1, np.int64)
+    st["leftover"] = np.zeros(0, np.int64)
+    legacy = dem.NeighbourList.__new__(dem.NeighbourList)
+    legacy.__setstate__(st)
+    s.force[:] = 0
+    s.torque[:] = 0
+    hs, hr = nl.hist_s.copy(), nl.hist_r.copy()
+    dem.add_sphere_forces(s, MATS, nl, 1e-5, parallel=True)
+    f_new = s.force.copy()
+    s.force[:] = 0
+    s.torque[:] = 0
+    dem.add_sphere_forces(s, MATS, legacy, 1e-5, parallel=True)
+    scale = np.abs(f_new).max()
+    assert np.abs(s.force - f_new).max() < 1e-12 * scale
+    assert np.allclose(legacy.hist_s, nl.hist_s[canon], rtol=1e-12, atol=1e-12 * scale)
+    # the next update rebuilds it in force-loop order with the history carried over
+    nl.hist_s[:] = hs
+    nl.hist_r[:] = hr
+    legacy.hist_s[:] = hs[canon]
+    legacy.hist_r[:] = hr[canon]
+    assert legacy.update(s) and legacy.n_chunks == nl.n_chunks
+    nl.invalidate()
+    nl.update(s)
+    for k in ("pair_i", "pair_j", "pair_slot", "chunk_pair_start", "hist_s", "hist_r"):
+        assert np.array_equal(getattr(legacy, k), getattr(nl, k)), k
