@@ -211,9 +211,25 @@ def _bucket(c, j, sphere_start, n_chunks):
     return 0
 
 
+@njit(cache=True, inline="always")
+def _run(c, i, j, pos, radius, sphere_start, n_chunks):
+    """Run of a pair with owner i in chunk c and partner j in :func:`processing_order`:
+    0 leftover, 1/2 backward (partner in chunk c−1) touching/not, 3/4 forward (partner in
+    chunk c or c+1) touching/not."""
+    k = _bucket(c, j, sphere_start, n_chunks)
+    if k == 0:
+        return 0
+    dx = pos[j, 0] - pos[i, 0]
+    dy = pos[j, 1] - pos[i, 1]
+    dz = pos[j, 2] - pos[i, 2]
+    rs = radius[i] + radius[j]
+    apart = 1 if dx * dx + dy * dy + dz * dz >= rs * rs else 0
+    return (1 if k == c else 3) + apart
+
+
 @njit(cache=True, parallel=True)
-def processing_order(seg_start, canon_j, sphere_start, n_chunks, out_pair_i, out_pair_j,
-                     out_slot, out_chunk_pair_start):
+def processing_order(seg_start, canon_j, pos, radius, sphere_start, n_chunks, out_pair_i,
+                     out_pair_j, out_slot, out_chunk_pair_start):
     """Lay the pairs out in the order the force loop visits them.
 
     The canonical list (owner segments ``seg_start``, partners ``canon_j``) is sorted
@@ -223,70 +239,60 @@ def processing_order(seg_start, canon_j, sphere_start, n_chunks, out_pair_i, out
     (``[0, out_chunk_pair_start[1])`` for the leftover); chunk k writes only spheres of
     chunks k and k+1. ``out_slot[c]`` is the position of canonical pair c.
 
-    Bucket k+1 holds the pairs of owners in chunk k with partners in chunks k and k+1,
-    then those of owners in chunk k+1 with partners in chunk k, so each owner chunk
-    writes three runs whose places follow from per-chunk counts: two passes in parallel
-    over the owner chunks.
+    Within a chunk the pairs that touch now come first, those that do not after them
+    (each group in canonical order): in a packing that moves little the force loop's
+    contact test then goes the same way pair after pair instead of as good as at random
+    (half of the candidates touch), and is predicted. Bucket k+1 holds, in this order,
+    owners in chunk k with partners in chunks k and k+1 (forward) that touch, owners in
+    chunk k+1 with partners in chunk k (backward) that touch, the forward and the
+    backward pairs that do not; each owner chunk writes five runs whose places follow
+    from per-chunk counts: two passes in parallel over the owner chunks.
 
     Parameters
     ----------
     seg_start : int64 (n + 1,); canon_j : int32 (n_pairs,)
+    pos : float64 (n, 3); radius : float64 (n,)
     sphere_start : int64 (n_chunks + 1,)
     out_pair_i, out_pair_j : int32 (n_pairs,); out_slot : int32 (n_pairs,)
     out_chunk_pair_start : int64 (n_chunks + 2,)
     """
-    n_left = np.zeros(n_chunks, np.int64)
-    n_back = np.zeros(n_chunks, np.int64)
-    n_fwd = np.zeros(n_chunks, np.int64)
+    count = np.zeros((n_chunks, 5), np.int64)
     for c in prange(n_chunks):
-        a = 0
-        b = 0
-        f = 0
         for i in range(sphere_start[c], sphere_start[c + 1]):
             for p in range(seg_start[i], seg_start[i + 1]):
-                k = _bucket(c, canon_j[p], sphere_start, n_chunks)
-                if k == 0:
-                    a += 1
-                elif k == c:
-                    b += 1
-                else:
-                    f += 1
-        n_left[c] = a
-        n_back[c] = b
-        n_fwd[c] = f
+                count[c, _run(c, i, canon_j[p], pos, radius, sphere_start, n_chunks)] += 1
     cps = out_chunk_pair_start
     cps[0] = 0
     cps[1] = 0
     for c in range(n_chunks):
-        cps[1] += n_left[c]
+        cps[1] += count[c, 0]
     for k in range(n_chunks):
-        nb = n_back[k + 1] if k + 1 < n_chunks else 0
-        cps[k + 2] = cps[k + 1] + n_fwd[k] + nb
-    left_at = np.empty(n_chunks, np.int64)
+        nb = count[k + 1, 1] + count[k + 1, 2] if k + 1 < n_chunks else 0
+        cps[k + 2] = cps[k + 1] + count[k, 3] + count[k, 4] + nb
+    at = np.empty((n_chunks, 5), np.int64)
     total = 0
     for c in range(n_chunks):
-        left_at[c] = total
-        total += n_left[c]
+        at[c, 0] = total
+        total += count[c, 0]
+        bt_next = count[c + 1, 1] if c + 1 < n_chunks else 0
+        at[c, 3] = cps[c + 1]
+        at[c, 4] = cps[c + 1] + count[c, 3] + bt_next
+        if c >= 1:
+            at[c, 1] = cps[c] + count[c - 1, 3]
+            at[c, 2] = cps[c] + count[c - 1, 3] + count[c, 1] + count[c - 1, 4]
+        else:
+            at[c, 1] = 0
+            at[c, 2] = 0
     for c in prange(n_chunks):
-        ql = left_at[c]
-        qf = cps[c + 1]
-        qb = cps[c] + n_fwd[c - 1] if c >= 1 else 0
         for i in range(sphere_start[c], sphere_start[c + 1]):
             for p in range(seg_start[i], seg_start[i + 1]):
                 j = canon_j[p]
-                k = _bucket(c, j, sphere_start, n_chunks)
-                if k == 0:
-                    at = ql
-                    ql += 1
-                elif k == c:
-                    at = qb
-                    qb += 1
-                else:
-                    at = qf
-                    qf += 1
-                out_pair_i[at] = i
-                out_pair_j[at] = j
-                out_slot[p] = at
+                r = _run(c, i, j, pos, radius, sphere_start, n_chunks)
+                q = at[c, r]
+                at[c, r] = q + 1
+                out_pair_i[q] = i
+                out_pair_j[q] = j
+                out_slot[p] = q
 
 
 @njit(cache=True, inline="always")

@@ -190,8 +190,8 @@ class NeighbourList:
         pair_j = np.empty(n_pairs, np.int32)
         slot = np.empty(n_pairs, np.int32)
         chunk_pair_start = np.empty(self.n_chunks + 2, np.int64)
-        K.processing_order(seg_start, canon_j, self.chunk_sphere_start, self.n_chunks, pair_i,
-                           pair_j, slot, chunk_pair_start)
+        K.processing_order(seg_start, canon_j, state.pos, state.radius, self.chunk_sphere_start,
+                           self.n_chunks, pair_i, pair_j, slot, chunk_pair_start)
         hist_s = np.zeros((n_pairs, 3))
         hist_r = np.zeros((n_pairs if self.with_rolling else 1, 3))
         if self.n_pairs and self.seg_start.shape[0] == n + 1:
