@@ -22,7 +22,12 @@ def test_sample_reaches_target_porosity_and_stress(sample):
     # porosity from the geometry, not from the bookkeeping of the radius scale
     solid = np.sum(4 / 3 * np.pi * sample.radius**3)
     assert 1 - solid / sample.edge**3 == pytest.approx(sample.porosity, abs=1e-9)
-    assert np.all(np.abs(sample.stress - spec.stress) < 0.05 * spec.stress)
+    # the servo controls the mean wall stress (to stress_tol = 1 %); growing every radius
+    # alike leaves each axis where the sample's own fabric puts it: up to ±18 % in a
+    # 300-sphere sample (measured over perturbations of 1e-12 in the growth rate), ±10 %
+    # typically (docs/packing.md, Limits)
+    assert abs(sample.stress.mean() - spec.stress) < 0.01 * spec.stress
+    assert np.all(np.abs(sample.stress - spec.stress) < 0.25 * spec.stress)
     assert sample.unbalanced < 0.01
     assert sample.max_overlap < 0.005
     lo = sample.position - sample.radius[:, None]
