@@ -29,8 +29,13 @@ of the step before in ``v·dt/d``). The leapfrog's work over a step is trapezoid
 energy change then differs from that work by terms quadratic in the increment only. With
 the default the difference has a part proportional to the spring force, ``½ f·(B_n −
 B_{n−1})·Δx`` (``B`` of either step taken in the current frame), which accumulates: the
-energy of an undamped lattice drifts (docs/validation_dem.md, Known limits). The
-interface (``geosim.interface``) calls :func:`linear_contact`, the default form.
+energy of an undamped lattice drifts (docs/validation_dem.md, Known limits). With
+``trapezoidal`` the twist of the carried history about the normal (``fs + θ n × fs``,
+``θ = ½dt(ω_i + ω_j)·n``) is also taken as a rotation, scaled by ``(1 + θ²)^−½``: the
+first-order form lengthens ``fs`` by ``(1 + θ²)^½`` every step, a small energy gain that
+never changes sign and that the trapezoidal increments would otherwise leave as the one
+steady part of their drift. The interface (``geosim.interface``) calls
+:func:`linear_contact`, the default form.
 """
 
 from __future__ import annotations
@@ -156,7 +161,8 @@ def linear_contact_values(nx, ny, nz, delta, a_i, a_j,
     ``−k_r·ω_r·dt``) taken with the current geometry, after the history is carried into
     the current plane: 1 for the whole increment, 0.5 when the loop has added the other
     half with the geometry of the step before (:func:`shear_half_increment`,
-    :func:`rolling_half_increment`; the trapezoidal rule of the module notes). Not more
+    :func:`rolling_half_increment`; the trapezoidal rule of the module notes); with
+    ``share < 1`` the twist keeps the shear history's length. Not more
     than 30 arguments: CPython passes a call with more as ``*args``, which Numba cannot
     inline.
 
@@ -174,6 +180,15 @@ def linear_contact_values(nx, ny, nz, delta, a_i, a_j,
     tx = ny * fsz - nz * fsy
     ty = nz * fsx - nx * fsz
     tz = nx * fsy - ny * fsx
+    if share < 1.0:
+        # the twist as a rotation, which keeps the carried history's length (module notes)
+        q = 1.0 / math.sqrt(1.0 + th * th)
+        fsx = (fsx + th * tx) * q
+        fsy = (fsy + th * ty) * q
+        fsz = (fsz + th * tz) * q
+        tx = 0.0
+        ty = 0.0
+        tz = 0.0
     fsx += th * tx + h * vx
     fsy += th * ty + h * vy
     fsz += th * tz + h * vz

@@ -163,32 +163,10 @@ def _confined_cluster(squeeze, seed=0, n_side=3, noise=1e-3):
     return pos, walls, rng
 
 
-@pytest.mark.parametrize(
-    ("friction_deg", "trapezoidal", "bound"),
-    [(0.0, False, 1e-4),  # normal springs only: the issue's bound (measured 2.2e-6)
-     (80.0, True, 1e-4),  # shear springs that never slide, trapezoidal increments: 4.8e-5
-     (80.0, False, 2e-2)],  # the same, default increments: measured 1.16e-2, a known limit
-    ids=["normal-springs", "shear-springs-trapezoidal", "shear-springs-default"],
-)
-def test_energy_drift_undamped_at_0_9_of_stable_step(friction_deg, trapezoidal, bound):
-    """Energy drift over 1e5 undamped steps at 0.9 of the stable step (eq. 21).
-
-    Confined lattice, all contacts closed throughout: the discrete system is conservative.
-    The energy of the leapfrog scheme at step n is ``½ Σ m v_{n-½}·v_{n+½} + ½ Σ I
-    ω_{n-½}·ω_{n+½} + U(x_n)``, which the scheme conserves exactly for linear springs (the
-    half-step kinetic energy alone oscillates by a factor up to 1/(1 − (ωΔt/2)²) at this
-    step). The drift is taken relative to the energy *in motion*, ``E − U_eq`` with
-    ``U_eq`` the springs' energy in the unperturbed (equilibrium) lattice: the lattice's
-    prestress stores ~1e5 times more, and relative to the total even a damping of 1e-4
-    that removes all motion would pass a 1e-4 bound. Without friction (normal springs
-    only) the issue's 1e-4 holds, and with shear springs it holds when the increments are
-    taken by the trapezoidal rule (``DESolver(trapezoidal=True)``, ``geosim.dem.law``). With
-    the default increments (all with the current geometry) the shear springs' energy
-    change has a part proportional to the spring force that the leapfrog's trapezoidal
-    work does not match, and the energy in motion grows by ~1 % at these amplitudes
-    (1e-5 m), ∝ Δt² and the square of the amplitude; see docs/validation_dem.md, Known
-    limits.
-    """
+def _drift(friction_deg, trapezoidal, fraction=0.9, seed=0):
+    """Drift of the energy in motion of the confined lattice over the time of 1e5 steps at
+    0.9·Δt_crit (steps of ``fraction``·Δt_crit), undamped: ``(E_1 − E_0)/(E_0 − U_eq)``,
+    each ``E`` the leapfrog energy averaged over 500 steps."""
     mats = dem.make_materials(E, 0.3, friction_deg, RHO)
     pos_eq, walls_eq, _ = _confined_cluster(0.02, noise=0.0)
     st_eq = dem.make_state(pos_eq, R, mats)
@@ -196,11 +174,11 @@ def test_energy_drift_undamped_at_0_9_of_stable_step(friction_deg, trapezoidal, 
     nl_eq.build(st_eq, walls_eq)
     u_eq = dem.elastic_energy(st_eq, mats, nl_eq, walls_eq)
 
-    pos, walls, rng = _confined_cluster(0.02, noise=1e-4)
+    pos, walls, rng = _confined_cluster(0.02, seed=seed, noise=1e-4)
     st = dem.make_state(pos, R, mats, vel=rng.normal(scale=1e-4, size=pos.shape))
     nl = dem.NeighbourList(0.2 * R)
     nl.build(st, walls)
-    dt = 0.9 * dem.critical_time_step(st, mats, nl, walls)
+    dt = fraction * dem.critical_time_step(st, mats, nl, walls)
     sol = dem.DESolver(st, mats, walls, dt=dt, gravity=(0, 0, 0), trapezoidal=trapezoidal)
 
     def energy():
@@ -218,10 +196,53 @@ def test_energy_drift_undamped_at_0_9_of_stable_step(friction_deg, trapezoidal, 
     e0 = window()
     in_motion = e0 - u_eq
     assert 1e-3 < in_motion < 1e-4 * u_eq  # a small oscillation about a prestressed state
-    sol.step(100_000)
+    sol.step(int(round(100_000 * 0.9 / fraction)))
     e1 = window()
     assert sol.nl.n_builds == 1  # nothing moved far: the contact set stayed the same
-    assert abs(e1 - e0) / in_motion < bound
+    return (e1 - e0) / in_motion
+
+
+@pytest.mark.parametrize(
+    ("friction_deg", "trapezoidal", "bound"),
+    [(0.0, False, 1e-4),  # normal springs only: the issue's bound (measured 2.2e-6)
+     (80.0, True, 1e-4),  # shear springs that never slide, trapezoidal increments: 5.0e-5
+     (80.0, False, 2e-2)],  # the same, default increments: measured 1.16e-2, a known limit
+    ids=["normal-springs", "shear-springs-trapezoidal", "shear-springs-default"],
+)
+def test_energy_drift_undamped_at_0_9_of_stable_step(friction_deg, trapezoidal, bound):
+    """Energy drift over 1e5 undamped steps at 0.9 of the stable step (eq. 21).
+
+    Confined lattice, all contacts closed throughout: the discrete system is conservative.
+    The energy of the leapfrog scheme at step n is ``½ Σ m v_{n-½}·v_{n+½} + ½ Σ I
+    ω_{n-½}·ω_{n+½} + U(x_n)``, which the scheme conserves exactly for linear springs (the
+    half-step kinetic energy alone oscillates by a factor up to 1/(1 − (ωΔt/2)²) at this
+    step). The drift is taken relative to the energy *in motion*, ``E − U_eq`` with
+    ``U_eq`` the springs' energy in the unperturbed (equilibrium) lattice: the lattice's
+    prestress stores ~1e5 times more, and relative to the total even a damping of 1e-4
+    that removes all motion would pass a 1e-4 bound. Without friction (normal springs
+    only) the issue's 1e-4 holds, and with shear springs it holds on this seed when the
+    increments are taken by the trapezoidal rule (``DESolver(trapezoidal=True)``,
+    ``geosim.dem.law``; on seeds 0–7 |drift| ≤ 1.1e-4, see Known limits). With
+    the default increments (all with the current geometry) the shear springs' energy
+    change has a part proportional to the spring force that the leapfrog's trapezoidal
+    work does not match, and the energy in motion grows by ~1 % at these amplitudes
+    (1e-5 m), ∝ Δt² and the square of the amplitude; see docs/validation_dem.md, Known
+    limits.
+    """
+    assert abs(_drift(friction_deg, trapezoidal)) < bound
+
+
+@pytest.mark.parametrize("seed", [1, 5, 6])
+def test_trapezoidal_energy_drift_at_0_7_of_stable_step(seed):
+    """The trapezoidal increments' own defect: at 0.7·Δt_crit, over the same simulated
+    time, the drift of the energy in motion stays below 1e-5 on the three seeds that drift
+    most at 0.9·Δt_crit (measured 2.1e-6, 1.9e-6, 2.0e-6; at 0.9: 1.0e-4, 1.1e-4,
+    1.1e-4). At 0.9 the drift of every seed is dominated by an effect of that step size
+    (at most 3.3e-5 at 0.88, 0.89, 0.91, 0.92 and 0.95·Δt_crit; docs/validation_dem.md,
+    Known limits). Before the twist of the shear history kept its length, each step
+    gained a little energy and this drift was 1.5e-5 to 1.6e-5 on these seeds.
+    """
+    assert abs(_drift(80.0, True, fraction=0.7, seed=seed)) < 1e-5
 
 
 def test_damped_settle_kinetic_energy_decays_monotonically():
