@@ -3,12 +3,15 @@
 
     python benchmarks/dem/energy_drift.py --friction 80 --fraction 0.9 --amplitude 1e-5
     python benchmarks/dem/energy_drift.py --friction 80 --trapezoidal --seed 1
+    python benchmarks/dem/energy_drift.py --trapezoidal --checks 1 --seed 0 1 2 3 4 5 6 7
     python benchmarks/dem/energy_drift.py --modes
 
 Runs for the simulated time of ``--steps`` steps at 0.9·Δt_crit (more steps at a smaller
 ``--fraction``) and prints the drift of the energy in motion, ``(E − E_0)/(E_0 − U_eq)``,
 at ``--checks`` equally spaced times; ``E`` is the leapfrog energy averaged over 500
-steps, as in the test. ``--modes`` prints instead the stable step of eq. 21 against
+steps, as in the test. Each check's window takes 500 steps more, so only ``--checks 1``
+follows the test's trajectory (the test's seed is 0); several ``--seed`` values run one
+after the other. ``--modes`` prints instead the stable step of eq. 21 against
 ``2/ω_max`` of the linearised lattice (stiffness by central differences of the force
 routine: one step of ``dt = 1`` from zero history at the displaced configuration).
 """
@@ -122,18 +125,18 @@ def main():
     ap.add_argument("--checks", type=int, default=4)
     ap.add_argument("--trapezoidal", action="store_true")
     ap.add_argument("--rolling", type=float, default=0.0, help="beta (eta = 10: elastic)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, nargs="+", default=[0])
     ap.add_argument("--modes", action="store_true")
     a = ap.parse_args()
     if a.modes:
         modes()
         return
-    n, out = drift(a.friction, a.fraction, a.amplitude, a.steps, a.checks, a.trapezoidal,
-                   a.rolling, a.seed)
-    print(f"friction {a.friction} deg, dt {a.fraction} dt_crit, amplitude {a.amplitude:g} m, "
-          f"{'trapezoidal' if a.trapezoidal else 'default'} increments, rolling {a.rolling}, "
-          f"seed {a.seed}, {n} steps: drift " + " ".join(f"{x:.3e}" for x in out))
-
+    for seed in a.seed:
+        n, out = drift(a.friction, a.fraction, a.amplitude, a.steps, a.checks, a.trapezoidal,
+                       a.rolling, seed)
+        print(f"friction {a.friction} deg, dt {a.fraction} dt_crit, amplitude {a.amplitude:g} m, "
+              f"{'trapezoidal' if a.trapezoidal else 'default'} increments, rolling {a.rolling}, "
+              f"seed {seed}, {n} steps: drift " + " ".join(f"{x:.3e}" for x in out), flush=True)
 
 if __name__ == "__main__":
     main()
