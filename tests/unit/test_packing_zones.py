@@ -13,9 +13,11 @@ from geosim.packing.io import read_packing
 from geosim.packing.zones import ShellRegion, check_thickness, region_of
 from geosim.scene.load import load_scene
 
-# tunnel_quick's porosity 0.38 is below what a 300-sphere walled sample can reach (its
-# wall layers alone add ~0.06); 0.45 keeps the test small.
-QUICK = ("de_zone.porosity=0.45",)
+# tunnel_quick's porosity 0.40 is below what a 300-sphere walled sample can reach (its
+# wall layers alone add ~0.06); 0.45 keeps the test small. Its fine class's radius spread
+# 0.3 in so small a sample leaves the zone at 0.562 (wall layers of spheres up to 1.3 r̄),
+# 0.2 at 0.517: the test keeps 0.2, the case its bound below was set for.
+QUICK = ("de_zone.porosity=0.45", "de_zone.subzones[0].radius_spread=0.2")
 GRADED = ("de_zone.porosity=0.47",
     "de_zone.z=[-10.0,-6.0]",
     'de_zone.subzones=[{name="fine",z=[-10.0,-8.0],radius_mean=0.1,radius_spread=0.2},'
