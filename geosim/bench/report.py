@@ -44,7 +44,10 @@ def versions() -> dict:
 
     v = dict(geosim=__version__, numba=numba.__version__, numpy=numpy.__version__,
              scipy=scipy.__version__)
-    for name, cmd in (("yade", ["yade", "--version"]), ("liggghts", ["liggghts", "-h"])):
+    # ``-log none``: asked for its help text LIGGGHTS would still leave log.liggghts in
+    # the user's folder
+    for name, cmd in (("yade", ["yade", "--version"]),
+                      ("liggghts", ["liggghts", "-log", "none", "-h"])):
         try:
             out = subprocess.run(cmd, capture_output=True, text=True, timeout=60).stdout
             v[name] = out.strip().splitlines()[0] if out.strip() else None
