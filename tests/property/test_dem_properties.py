@@ -124,8 +124,9 @@ def test_forces_invariant_under_translation_rotation_reordering(trapezoidal, see
     assert np.abs(t3 - t0[perm]).max() < 1e-9 * tscale
 
 
-@pytest.mark.parametrize("trapezoidal", [False, True], ids=["default", "trapezoidal"])
-def test_serial_and_parallel_kernels_agree_bitwise(trapezoidal):
+def _moving_box_with_list():
+    """3000 spheres in a 2 × 0.6 × 0.6 m box, moving and spinning at random, and their
+    neighbour list (rolling history on), built: several chunks of pairs."""
     rng = np.random.default_rng(3)
     n = 3000
     pos = rng.random((n, 3)) * np.array([2.0, 0.6, 0.6])
@@ -133,6 +134,12 @@ def test_serial_and_parallel_kernels_agree_bitwise(trapezoidal):
                        vel=rng.normal(size=(n, 3)), angvel=rng.normal(size=(n, 3)))
     nl = dem.NeighbourList(0.005, with_rolling=True)
     nl.build(s)
+    return s, nl
+
+
+@pytest.mark.parametrize("trapezoidal", [False, True], ids=["default", "trapezoidal"])
+def test_serial_and_parallel_kernels_agree_bitwise(trapezoidal):
+    s, nl = _moving_box_with_list()
     assert nl.n_chunks >= 6
     hs, hr = nl.hist_s.copy(), nl.hist_r.copy()
     dem.add_sphere_forces(s, MATS, nl, 1e-5, parallel=False, trapezoidal=trapezoidal)
@@ -226,13 +233,7 @@ def test_list_pickled_in_canonical_order_still_steps_and_keeps_its_history():
     next update rebuilds it with the history carried over."""
     import pickle
 
-    rng = np.random.default_rng(3)
-    n = 3000
-    pos = rng.random((n, 3)) * np.array([2.0, 0.6, 0.6])
-    s = dem.make_state(pos, 0.03 * (1 + 0.2 * rng.random(n)), MATS,
-                       vel=rng.normal(size=(n, 3)), angvel=rng.normal(size=(n, 3)))
-    nl = dem.NeighbourList(0.005, with_rolling=True)
-    nl.build(s)
+    s, nl = _moving_box_with_list()
     dem.add_sphere_forces(s, MATS, nl, 1e-5)  # some history
     assert nl.n_chunks >= 6 and np.abs(nl.hist_s).max() > 0
     old = pickle.loads(pickle.dumps(nl))
