@@ -19,8 +19,10 @@ The increments of a step
 Over a step the centres move by ``Δx = v·dt`` (the leapfrog's mid-step velocities), and
 the contact point's relative displacement is ``∫ B(x) dx``, with ``B`` the map from body
 motions to the tangential velocity at the contact; ``B`` depends on the normal and the
-lever arms. By default the whole increment is taken with the current geometry. With
-``trapezoidal`` (``DESolver(trapezoidal=True)``) the sphere loop and the walls take it by
+lever arms. In damped runs the whole increment is taken with the current geometry
+(``DESolver(trapezoidal=False)``, the default when any material has Cundall damping). With
+``trapezoidal`` (``DESolver``'s default for undamped runs, or ``trapezoidal=True``) the
+sphere loop and the walls take it by
 the trapezoidal rule: half with the geometry of the step before (``x − v·dt``), added
 before the history is carried into the new contact plane, and half with the current
 geometry, added after; likewise the rolling increment (the loops linearise the geometry

@@ -80,19 +80,22 @@ class DESolver:
     parallel : bool, optional
         Use the multi-threaded kernels (``numba.set_num_threads`` sets the count).
         Default: only for 20 000 active spheres or more, where it pays.
-    trapezoidal : bool
+    trapezoidal : bool, optional
         Take the shear and rolling increments of each step by the trapezoidal rule, half
         with the contact geometry of the step before (``geosim.dem.law``, module notes):
         an undamped run then keeps its energy (drift 5e-5 of the energy in motion over 1e5
         steps at 0.9 of the stable step, against 1.2e-2), at about 20 % more time per DE
-        step (one thread, 50k spheres). Default: the whole increment with the current
-        geometry, which damped runs can afford.
+        step (one thread, 50k spheres). ``False``: the whole increment with the current
+        geometry, which damped runs can afford (the damping removes in a few cycles far
+        more than the increments' defect adds). Default: the trapezoidal rule when no
+        material has Cundall damping (the run is meant to conserve energy), the current
+        geometry otherwise.
     """
 
     def __init__(self, state: DEState, materials: Materials, walls: Walls | None = None,
                  dt: float | None = None, gravity=(0.0, 0.0, -9.81), skin: float | None = None,
                  safety: float = 0.8, domain=None, sort_every: int = 10,
-                 parallel: bool | None = None, trapezoidal: bool = False):
+                 parallel: bool | None = None, trapezoidal: bool | None = None):
         if int(state.material.max(initial=0)) >= materials.n_mat:
             raise ConfigError("refers to a missing material", "spheres.material",
                               int(state.material.max()))
@@ -124,6 +127,8 @@ class DESolver:
         if parallel is None:
             parallel = numba.get_num_threads() > 1 and state.n_active >= 20000
         self.parallel = bool(parallel)
+        if trapezoidal is None:
+            trapezoidal = not bool(np.any(materials.damping > 0.0))
         self.trapezoidal = bool(trapezoidal)
         self._block_f = np.zeros(N_BLOCKS)
         self._no_walls = Walls(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(3), 0)

@@ -163,10 +163,11 @@ def _confined_cluster(squeeze, seed=0, n_side=3, noise=1e-3):
     return pos, walls, rng
 
 
-def _drift(friction_deg, trapezoidal, fraction=0.9, seed=0):
-    """Drift of the energy in motion of the confined lattice over the time of 1e5 steps at
-    0.9·Δt_crit (steps of ``fraction``·Δt_crit), undamped: ``(E_1 − E_0)/(E_0 − U_eq)``,
-    each ``E`` the leapfrog energy averaged over 500 steps."""
+def _drift_series(friction_deg, trapezoidal, fraction=0.9, seed=0, steps=100_000, checks=1):
+    """Change of the energy in motion of the confined lattice, undamped, at ``checks``
+    equally spaced times over the time of ``steps`` steps at 0.9·Δt_crit (steps of
+    ``fraction``·Δt_crit): ``(E_k − E_0)/(E_0 − U_eq)``, each ``E`` the leapfrog energy
+    averaged over 500 steps (each check's window adds its 500 steps)."""
     mats = dem.make_materials(E, 0.3, friction_deg, RHO)
     pos_eq, walls_eq, _ = _confined_cluster(0.02, noise=0.0)
     st_eq = dem.make_state(pos_eq, R, mats)
@@ -196,18 +197,26 @@ def _drift(friction_deg, trapezoidal, fraction=0.9, seed=0):
     e0 = window()
     in_motion = e0 - u_eq
     assert 1e-3 < in_motion < 1e-4 * u_eq  # a small oscillation about a prestressed state
-    sol.step(int(round(100_000 * 0.9 / fraction)))
-    e1 = window()
+    out = []
+    for _ in range(checks):
+        sol.step(int(round(steps * 0.9 / fraction)) // checks)
+        out.append((window() - e0) / in_motion)
     assert sol.nl.n_builds == 1  # nothing moved far: the contact set stayed the same
-    return (e1 - e0) / in_motion
+    return np.array(out)
+
+
+def _drift(friction_deg, trapezoidal, fraction=0.9, seed=0):
+    """The change after the time of 1e5 steps at 0.9·Δt_crit (:func:`_drift_series`)."""
+    return float(_drift_series(friction_deg, trapezoidal, fraction, seed)[-1])
 
 
 @pytest.mark.parametrize(
     ("friction_deg", "trapezoidal", "bound"),
     [(0.0, False, 1e-4),  # normal springs only: the issue's bound (measured 2.2e-6)
-     (80.0, True, 1e-4),  # shear springs that never slide, trapezoidal increments: 5.0e-5
-     (80.0, False, 2e-2)],  # the same, default increments: measured 1.16e-2, a known limit
-    ids=["normal-springs", "shear-springs-trapezoidal", "shear-springs-default"],
+     (80.0, None, 1e-4),  # shear springs that never slide, the solver's choice for an
+                          # undamped run (the trapezoidal increments): 5.0e-5
+     (80.0, False, 2e-2)],  # the same, current-geometry increments: 1.16e-2, a known limit
+    ids=["normal-springs", "shear-springs-undamped-default", "shear-springs-current-geometry"],
 )
 def test_energy_drift_undamped_at_0_9_of_stable_step(friction_deg, trapezoidal, bound):
     """Energy drift over 1e5 undamped steps at 0.9 of the stable step (eq. 21).
@@ -220,16 +229,44 @@ def test_energy_drift_undamped_at_0_9_of_stable_step(friction_deg, trapezoidal, 
     ``U_eq`` the springs' energy in the unperturbed (equilibrium) lattice: the lattice's
     prestress stores ~1e5 times more, and relative to the total even a damping of 1e-4
     that removes all motion would pass a 1e-4 bound. Without friction (normal springs
-    only) the issue's 1e-4 holds, and with shear springs it holds on this seed when the
-    increments are taken by the trapezoidal rule (``DESolver(trapezoidal=True)``,
-    ``geosim.dem.law``; on seeds 0–7 |drift| ≤ 1.1e-4, see Known limits). With
-    the default increments (all with the current geometry) the shear springs' energy
+    only) the issue's 1e-4 holds, and with shear springs it holds on this seed with the
+    increments taken by the trapezoidal rule, the solver's default for an undamped run
+    (``geosim.dem.law``; on seeds 0–7 the change after 1e5 steps is up to 1.1e-4, a
+    bounded fluctuation without trend: the 1e6-step test below). With the
+    current-geometry increments of damped runs (``trapezoidal=False``) the shear springs' energy
     change has a part proportional to the spring force that the leapfrog's trapezoidal
     work does not match, and the energy in motion grows by ~1 % at these amplitudes
     (1e-5 m), ∝ Δt² and the square of the amplitude; see docs/validation_dem.md, Known
     limits.
     """
     assert abs(_drift(friction_deg, trapezoidal)) < bound
+
+
+def test_undamped_energy_has_no_secular_drift_over_1e6_steps():
+    """What the change between two instants does not separate: at 0.9·Δt_crit the energy
+    in motion of an undamped lattice fluctuates about its start without a trend. Seed 1,
+    the widest fluctuation of seeds 0–7, over 1e6 steps (40 checks): the least-squares
+    trend is −6.9e-7 per 1e5 steps (at most 4.0e-6 over seeds 0–7) and every check lies
+    within −1.1e-4 … +2.4e-4 (seeds 0–7: −1.7e-4 … +2.4e-4). The current-geometry
+    increments on seed 0 trend by +0.16 per 1e5 steps and end at +180 %
+    (docs/validation_dem.md, Known limits)."""
+    d = np.r_[0.0, _drift_series(80.0, None, seed=1, steps=1_000_000, checks=40)]
+    trend = np.polyfit(np.arange(d.size), d, 1)[0] * 4  # a check every 25,000 steps
+    assert abs(trend) < 1e-5
+    assert np.abs(d).max() < 5e-4
+
+
+def test_undamped_runs_take_the_trapezoidal_increments():
+    """The solver conserves energy where the scene asks for it: with no Cundall damping the
+    default is the trapezoidal rule (the drift test above), with damping the cheaper
+    current-geometry increments; an explicit choice wins either way."""
+    pos, walls, _ = _confined_cluster(0.02)
+    for damping, default in ((0.0, True), (0.2, False)):
+        mats = dem.make_materials(E, 0.3, 30.0, RHO, damping=damping)
+        assert dem.DESolver(dem.make_state(pos, R, mats), mats, walls).trapezoidal is default
+        for chosen in (False, True):
+            sol = dem.DESolver(dem.make_state(pos, R, mats), mats, walls, trapezoidal=chosen)
+            assert sol.trapezoidal is chosen
 
 
 @pytest.mark.parametrize("seed", [1, 5, 6])
