@@ -307,6 +307,13 @@ def make_sample(spec: SampleSpec, max_steps: int = 200_000, unbalanced_tol: floa
                 phase = "load"
                 log.info("sample: porosity %.4f reached at step %d, p = %.3g Pa", por,
                          steps, p)
+            elif p > 0.95 * sigma0 and unb < 0.02 and por <= spec.porosity + spec.porosity_tol:
+                # jammed short of the switch but inside the tolerance: take what it reached
+                solver.materials = mats = _materials(spec, spec.friction, damping)
+                phase = "load"
+                log.info("sample: frictionless compaction jams at porosity %.4f (step %d), "
+                         "within %.4f of the target %.4f", por, steps, spec.porosity_tol,
+                         spec.porosity)
             elif p > 0.95 * sigma0 and unb < 0.02:
                 raise PackingError(
                     f"target porosity {spec.porosity:.4f} cannot be reached: frictionless "

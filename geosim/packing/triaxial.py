@@ -101,6 +101,25 @@ def _servo(walls, solver, ids, target, k_w, integ, size, cap) -> None:
         walls.velocity[w] = walls.normal[w] * dx / solver.dt
 
 
+#: Crossings of the sample by an elastic wave over which the platens reach their speed.
+RAMP_TRANSITS = 10
+
+
+def _platen_ramp_steps(sample: Sample, kn: float, density: float, dt: float) -> int:
+    """Steps over which the axial platens speed up from rest.
+
+    A platen started at full speed v sends a wave of stress ``ρ c v`` into the sample; in a
+    small sample with stiff contacts that is of the order of the deviator itself (300
+    spheres, k_n = 2.25 GPa, ε̇ = 0.2 /s: a 91 kPa spike in the first 20 steps, which E50
+    read as its half-peak). The ramp lasts :data:`RAMP_TRANSITS` crossings of the sample at
+    ``c ≈ d̄ √(k/m̄)`` with ``k = k_n r̄`` (two spheres of the mean radius in series).
+    """
+    r = float(sample.radius.mean())
+    m = density * 4.0 / 3.0 * math.pi * r**3
+    c = 2.0 * r * math.sqrt(kn * r / m)
+    return int(math.ceil(RAMP_TRANSITS * sample.edge / c / dt))
+
+
 def run_triaxial(sample: Sample, confinement: float, axial_strain: float = 0.1,
                  strain_rate: float = 0.05, micro: dict | None = None,
                  record_every: int = 10, damping: float | None = None,
@@ -111,7 +130,7 @@ def run_triaxial(sample: Sample, confinement: float, axial_strain: float = 0.1,
     carries σ3 within ``iso_tol`` and the unbalanced-force ratio is below 0.01 (a sample
     compacted with other micro-parameters, or with its mean stress only servo-controlled,
     starts off σ3 or anisotropic). *Shear*: the lateral walls hold σ3, the axial walls
-    approach at ε̇; strains are measured from the end of the isotropic stage.
+    approach at ε̇ (reached over a short ramp from rest, :func:`_platen_ramp_steps`); strains are measured from the end of the isotropic stage.
 
     Parameters
     ----------
@@ -172,6 +191,8 @@ def run_triaxial(sample: Sample, confinement: float, axial_strain: float = 0.1,
     size0 = hi - lo
     v0 = float(np.prod(size0))
     n_steps = int(math.ceil(axial_strain / (strain_rate * solver.dt)))
+    n_ramp = min(_platen_ramp_steps(sample, spec.kn, spec.density, solver.dt), n_steps // 4)
+    n_steps += (n_ramp - 1) // 2  # the ramp's shortfall of strain, (n_ramp + 1)/2 steps
     lateral = [0, 1, 2, 3]
     rec = []
     for k in range(n_steps + 1):
@@ -186,7 +207,7 @@ def run_triaxial(sample: Sample, confinement: float, axial_strain: float = 0.1,
             rec.append((1.0 - size[2] / size0[2], 1.0 - float(np.prod(size)) / v0,
                         sig[2] - 0.5 * (sig[0] + sig[1]), 0.5 * (sig[0] + sig[1])))
         _servo(walls, solver, lateral, confinement, k_w, integ, size, cap)
-        v_ax = 0.5 * strain_rate * size0[2]
+        v_ax = 0.5 * strain_rate * size0[2] * min(1.0, (k + 1) / max(n_ramp, 1))
         walls.velocity[4] = walls.normal[4] * v_ax
         walls.velocity[5] = walls.normal[5] * v_ax
         solver.advance()

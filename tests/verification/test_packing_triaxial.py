@@ -12,8 +12,8 @@ from geosim.packing.sample import SampleSpec, make_sample
 from geosim.packing.triaxial import mohr_coulomb_curve, run_triaxial
 
 #: The calibration of workflows/triaxial.toml against its Table II soil (docs/packing.md).
-CALIBRATED = {"kn": 3.9e9, "ks_kn": 0.02, "friction": 40.0, "rolling_stiffness": 0.0,
-              "rolling_plastic": 0.0}
+CALIBRATED = {"kn": 4.3e9, "ks_kn": 0.02, "friction": 40.0, "rolling_stiffness": 0.3,
+              "rolling_plastic": 0.012}
 
 
 def test_mohr_coulomb_reference_curve():
@@ -87,10 +87,11 @@ def test_isotropic_stage_makes_e50_follow_kn():
 
 @pytest.mark.slow
 def test_calibrated_parameters_meet_the_issue_targets():
-    # workflows/triaxial.toml's sample (2000 spheres, n = 0.40, seed 7, compacted with
-    # Table III) sheared with the calibrated k_n and mu (docs/packing.md, "Triaxial
-    # calibration"): phi_peak within 2 deg of 30 deg, E50 within 10 % of 150 MPa. The peak
-    # of this sample is at 1.5 % of axial strain, so 2 % suffices (45 s of CPU).
+    # workflows/triaxial.toml's sample (2000 spheres, spread 0.3, n = 0.40, seed 7,
+    # compacted with Table III) sheared with the calibrated micro-parameters (docs/packing.md,
+    # "Triaxial calibration"): phi_peak within 2 deg of 30 deg, E50 within 10 % of 150 MPa.
+    # Measured 30.15 deg, 150.4 MPa (seeds 8, 9: 28.99 / 32.18 deg, 148.7 / 149.7 MPa); 2 %
+    # of axial strain passes the peak (45 s of CPU).
     from geosim.packing.commands import triaxial_sample_spec
     from geosim.scene.load import load_scene
 
