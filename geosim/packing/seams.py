@@ -14,8 +14,9 @@ six faces, the twelve edges and the eight corners; the point of largest clearanc
 to the local maximum of the clearance within its plane, line or corner (Nelder–Mead), a
 sphere of that radius (at most the class's largest) is added if it is at least the class's
 smallest radius, the clearances around it and its images are lowered, and so on until no
-hole admits a sphere of the class. The spheres touch their neighbours (zero overlap, no
-force): they fill the space of the seam without changing the stresses of the sample.
+hole admits a sphere of the class. The spheres touch their neighbours to :data:`GAP` of
+their radius, without contact or force: they fill the space of the seam without changing
+the stresses of the sample (rattlers until the zone is loaded).
 
 Where a seam sphere would lie on a zone face or a class boundary aligned on a block face,
 it straddles that plane and is trimmed away with the other straddling spheres, so those
@@ -32,6 +33,11 @@ from scipy.spatial import cKDTree
 
 #: Grid spacing of the candidate centres, in mean radii.
 SPACING = 0.1
+#: A seam sphere stops this fraction of its radius short of touching the spheres that bound
+#: its hole, so that it is definitely not in contact (a touch at zero overlap would count
+#: as a contact or not by rounding): it carries no force and leaves the sample's stresses
+#: as they were.
+GAP = 1e-9
 #: Nearest centres asked of the tree for a clearance bound.
 _K = 12
 
@@ -104,8 +110,8 @@ def seam_spheres(position: np.ndarray, radius: np.ndarray, edge: float, r_min: f
     position : float64 (m, 3)
         Each centre has one, two or three coordinates exactly 0 or ``edge``.
     radius : float64 (m,)
-        In ``[r_min, r_max]``; every sphere touches the spheres (or images) that bound its
-        hole, with zero overlap.
+        In ``[r_min, r_max]``; every sphere stops :data:`GAP` of its radius short of the
+        spheres (or images) that bound its hole.
     """
     L = float(edge)
     h = spacing if spacing is not None else SPACING * 0.5 * (r_min + r_max)
@@ -172,7 +178,7 @@ def seam_spheres(position: np.ndarray, radius: np.ndarray, edge: float, r_min: f
         clear[i] = -np.inf
         if best < r_min:
             continue
-        r = min(best, r_max)
+        r = min(best * (1.0 - GAP), r_max)
         out_p.append(p0)
         out_r.append(r)
         im = mirror_images(p0, L).reshape(-1, 3)

@@ -128,7 +128,7 @@ def test_seam_spheres_fit_their_holes(sample):
     # off its face planes a centre is at least its radius from every other face plane
     gap = np.where(on, np.inf, np.minimum(p, L - p)).min(axis=1)
     assert np.all(gap >= r * (1 - 1e-9))
-    # no overlap with the sample, its images or one another (they touch, with zero overlap)
+    # no overlap with the sample, its images or one another (they stop 1e-9 r short)
     allp = mirror_images(np.concatenate([sample.position, p]), L).reshape(-1, 3)
     allr = np.tile(np.concatenate([sample.radius, r]), 27)
     allp, idx = np.unique(np.round(allp / L, 12), axis=0, return_index=True)
