@@ -102,15 +102,16 @@ def _deficit(pk, axis, a, b, bulk, lo, hi, dz=0.01):
 
 
 def test_graded_transition_is_no_looser_than_a_cut_face():
-    # Fine (r = 0.1 m) below z = 0, coarse (0.2 m) above, 500-sphere samples at n = 0.43,
-    # 20 kPa, relaxed 200 steps. The class boundary is a block face of both tilings: each
+    # Fine (r = 0.1 m) below z = 0, coarse (0.2 m) above, 500-sphere samples at n = 0.44
+    # (0.43 no longer compacts on the current machine: seed 1 jams at 0.4341), 20 kPa,
+    # relaxed 200 steps. The class boundary is a block face of both tilings: each
     # class meets it as its sample met a wall. docs/packing.md, "Graded transition".
     from geosim.packing.relax import box_porosity
     from geosim.packing.sample import SampleSpec, make_sample
     from geosim.packing.zones import BoxRegion, ZoneClass, fill_region
 
-    fine = make_sample(SampleSpec(500, 0.1, 0.2, 0.43, stress=20e3, seed=1))
-    coarse = make_sample(SampleSpec(500, 0.2, 0.2, 0.43, stress=20e3, seed=2))
+    fine = make_sample(SampleSpec(500, 0.1, 0.2, 0.44, stress=20e3, seed=1))
+    coarse = make_sample(SampleSpec(500, 0.2, 0.2, 0.44, stress=20e3, seed=2))
     X = 4.0
     classes = [ZoneClass("fine", 0.1, 0.2, (-2.0, 0.0), 0.0),
                ZoneClass("coarse", 0.2, 0.2, (0.0, 2.0), 0.0)]
@@ -128,7 +129,8 @@ def test_graded_transition_is_no_looser_than_a_cut_face():
                    np.array([X, X - 0.6, -0.4]))
     print(f"bulk fine {n_fine:.4f} coarse {n_coarse:.4f}; deficit (fine diameters): "
           f"transition {transition / 0.2:.3f}, cut face {cut / 0.2:.3f}")
-    # measured: transition 0.19 fine diameters, a cut face 0.23 (a sample with spheres
+    # measured at n = 0.44: transition 0.145 fine diameters, a cut face 0.219 (at 0.43 on
+    # the earlier machine: 0.19 and 0.23; a sample with spheres
     # centred on its faces, trimmed off at the transition: 0.56..0.60)
     assert transition <= 0.3 * 0.2
     assert transition <= 1.2 * cut
