@@ -301,20 +301,16 @@ def make_sample(spec: SampleSpec, max_steps: int = 200_000, unbalanced_tol: floa
             log.debug("sample step %d (%s): porosity %.4f p %.4g unbalanced %.3g", steps,
                       phase, por, p, unb)
         if phase == "grow":
-            if por <= spec.porosity + 0.75 * spec.porosity_tol:
-                # target porosity reached frictionless: switch friction on and load
+            jammed = p > 0.95 * sigma0 and unb < 0.02
+            # target porosity reached frictionless, or jammed short of it but inside the
+            # tolerance: switch friction on and load
+            if (por <= spec.porosity + 0.75 * spec.porosity_tol
+                    or (jammed and por <= spec.porosity + spec.porosity_tol)):
                 solver.materials = mats = _materials(spec, spec.friction, damping)
                 phase = "load"
-                log.info("sample: porosity %.4f reached at step %d, p = %.3g Pa", por,
-                         steps, p)
-            elif p > 0.95 * sigma0 and unb < 0.02 and por <= spec.porosity + spec.porosity_tol:
-                # jammed short of the switch but inside the tolerance: take what it reached
-                solver.materials = mats = _materials(spec, spec.friction, damping)
-                phase = "load"
-                log.info("sample: frictionless compaction jams at porosity %.4f (step %d), "
-                         "within %.4f of the target %.4f", por, steps, spec.porosity_tol,
-                         spec.porosity)
-            elif p > 0.95 * sigma0 and unb < 0.02:
+                log.info("sample: porosity %.4f reached at step %d, p = %.3g Pa%s", por,
+                         steps, p, " (jammed)" if jammed else "")
+            elif jammed:
                 raise PackingError(
                     f"target porosity {spec.porosity:.4f} cannot be reached: frictionless "
                     f"compaction under {sigma0:g} Pa jams at {por:.4f} "

@@ -130,7 +130,8 @@ def run_triaxial(sample: Sample, confinement: float, axial_strain: float = 0.1,
     carries σ3 within ``iso_tol`` and the unbalanced-force ratio is below 0.01 (a sample
     compacted with other micro-parameters, or with its mean stress only servo-controlled,
     starts off σ3 or anisotropic). *Shear*: the lateral walls hold σ3, the axial walls
-    approach at ε̇ (reached over a short ramp from rest, :func:`_platen_ramp_steps`); strains are measured from the end of the isotropic stage.
+    approach at ε̇ (reached over a short ramp from rest, :func:`_platen_ramp_steps`);
+    strains are measured from the end of the isotropic stage.
 
     Parameters
     ----------
