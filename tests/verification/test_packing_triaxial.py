@@ -82,6 +82,8 @@ def test_isotropic_stage_makes_e50_follow_kn():
     for r in (r1, r3):
         assert abs(r.deviator[0]) < 0.02 * 100e3
         assert abs(r.lateral[0] - 100e3) < 0.02 * 100e3
+    # measured 2.06 (32.4 and 66.9 MPa) with the platen ramp; 58 without it on this
+    # machine, where a start-up spike of 91 kPa was read as the stiff test's half-peak
     assert 1.5 < r3.e50 / r1.e50 < 3.3, (r1.e50, r3.e50)
 
 
