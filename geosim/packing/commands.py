@@ -27,7 +27,8 @@ DEFAULT_SAMPLE_SPHERES = 2000
 #: from the same parameters, so that packings cached by an earlier version are not reused.
 #: 2: ``tile`` no longer adds a block past a box that whole blocks cover (b1e4f8d; the
 #: built-in tunnel_quick zone had 1,058 extra spheres pressed in to 11 % overlap).
-PACKING_VERSION = 2
+#: 3: samples are flipped with their seam spheres (:mod:`geosim.packing.seams`).
+PACKING_VERSION = 3
 
 
 def class_stress(scene, z: tuple[float, float]) -> float:

@@ -9,6 +9,11 @@ Mirroring over x, y and z gives the eight octants of a block ``[0, 2L]³`` that 
 about its mid-planes. Its opposite faces are both images of the same sample face, so two
 blocks placed side by side by a translation of ``2L`` meet again mirror-to-mirror: the
 tiled packing is an equilibrium of its own, with the sample's structure everywhere.
+
+A sphere whose centre lies exactly on a face plane of the sample (a *seam sphere*,
+:mod:`geosim.packing.seams`) is its own image across that plane: the block keeps one copy
+of it, and of a sphere on a lower face (0) only the copy on the block's lower face, which
+the next block's upper face shares.
 """
 
 from __future__ import annotations
@@ -63,7 +68,8 @@ def mirror_block(position: np.ndarray, radius: np.ndarray, edge: float):
     """The 2L block: the sample and its seven mirror images.
 
     Octant ``(a, b, c)`` ∈ {0, 1}³ maps each coordinate by ``x ↦ x`` (0) or ``x ↦ 2L − x``
-    (1).
+    (1). A centre exactly on a face plane (coordinate 0 or L) is not copied by the flips
+    of that axis: on ``L`` the image is the sphere itself, on 0 it is the next block's.
 
     Parameters
     ----------
@@ -74,19 +80,24 @@ def mirror_block(position: np.ndarray, radius: np.ndarray, edge: float):
 
     Returns
     -------
-    position : float64 (8n, 3), m, inside ``[0, 2L]³``
-    radius : float64 (8n,)
-    octant : int8 (8n,)
+    position : float64 (m, 3), m, inside ``[0, 2L]³`` (m = 8n without seam spheres)
+    radius : float64 (m,)
+    octant : int8 (m,)
         ``4a + 2b + c``.
     """
     position = np.asarray(position, dtype=np.float64)
     n = position.shape[0]
     out = np.empty((8, n, 3))
+    keep = np.empty((8, n), bool)
+    on_face = (position == 0.0) | (position == edge)
     for k in range(8):
         flip = np.array([(k >> 2) & 1, (k >> 1) & 1, k & 1], dtype=bool)
         out[k] = np.where(flip, 2.0 * edge - position, position)
+        keep[k] = ~np.any(on_face & flip, axis=1)
     octant = np.repeat(np.arange(8, dtype=np.int8), n)
-    return out.reshape(-1, 3), np.tile(np.asarray(radius, float), 8), octant
+    keep = keep.ravel()
+    return (out.reshape(-1, 3)[keep], np.tile(np.asarray(radius, float), 8)[keep],
+            octant[keep])
 
 
 def tile(position: np.ndarray, radius: np.ndarray, edge: float, lo, hi, origin=None):
@@ -164,9 +175,10 @@ def _block_range(lo: np.ndarray, hi: np.ndarray, origin: np.ndarray, period: flo
     return k0, k1
 
 
-def flip_box(sample, lo, hi, origin=None, whole: bool = True) -> Packing:
-    """Tile ``sample`` (a :class:`~geosim.packing.sample.Sample`) over the box and trim it."""
-    p, r = tile(sample.position, sample.radius, sample.edge, lo, hi, origin)
+def flip_box(sample, lo, hi, origin=None, whole: bool = True, seams: bool = True) -> Packing:
+    """Tile ``sample`` (a :class:`~geosim.packing.sample.Sample`) over the box and trim it;
+    ``seams``: with its seam spheres (:meth:`~geosim.packing.sample.Sample.flip_set`)."""
+    p, r = tile(*sample.flip_set(seams), sample.edge, lo, hi, origin)
     keep = trim_box(p, r, lo, hi, whole)
     return Packing(p[keep], r[keep], 0, {"sample_edge": sample.edge,
                                           "sample_porosity": sample.porosity})

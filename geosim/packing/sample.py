@@ -136,6 +136,9 @@ class Sample:
     unbalanced : float
     steps : int; wall_time : float, s
     spec : SampleSpec
+
+    What is flipped is :meth:`flip_set`: these spheres and the seam spheres that fill the
+    holes of their wall layers (:mod:`geosim.packing.seams`).
     """
 
     position: np.ndarray
@@ -149,10 +152,43 @@ class Sample:
     steps: int
     wall_time: float
     spec: SampleSpec = field(repr=False)
+    _seams: tuple | None = field(default=None, repr=False, compare=False)
 
     @property
     def n(self) -> int:
         return int(self.radius.shape[0])
+
+    def seam_set(self) -> tuple[np.ndarray, np.ndarray]:
+        """The seam spheres (position (m, 3), radius (m,)), centred on the cube's faces,
+        edges and corners in the holes of its wall layers; computed once, deterministic."""
+        if self._seams is None:
+            from geosim.packing.seams import seam_spheres
+
+            s = self.spec
+            lo, hi = s.radius_mean * (1 - s.radius_spread), s.radius_mean * (1 + s.radius_spread)
+            object.__setattr__(self, "_seams", seam_spheres(self.position, self.radius,
+                                                            self.edge, lo, hi))
+        return self._seams
+
+    def flip_set(self, seams: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Position and radius of what is flipped: the sample and (``seams``) its seam
+        spheres."""
+        if not seams:
+            return self.position, self.radius
+        p, r = self.seam_set()
+        return np.concatenate([self.position, p]), np.concatenate([self.radius, r])
+
+    @property
+    def flip_porosity(self) -> float:
+        """Porosity of the cube with its seam spheres counted by their share inside it
+        (1/2 on a face, 1/4 on an edge, 1/8 on a corner): the porosity of the flipped
+        tiling."""
+        from geosim.packing.seams import fraction_inside
+
+        p, r = self.seam_set()
+        solid = float(np.sum(4.0 / 3.0 * math.pi * self.radius**3)) + float(
+            np.sum(fraction_inside(p, self.edge) * 4.0 / 3.0 * math.pi * r**3))
+        return 1.0 - solid / self.edge**3
 
 
 def draw_radii(rng: np.random.Generator, n: int, mean: float, spread: float) -> np.ndarray:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from geosim.errors import ConfigError
-from geosim.packing.flip import OVERLAP_TOL, Packing, block_box, tile
+from geosim.packing.flip import OVERLAP_TOL, Packing, block_box, tile, trim_box
 
 
 @dataclass(frozen=True)
@@ -158,7 +158,7 @@ def check_thickness(region, rmax: float, path: str = "de_zone") -> None:
 
 
 def fill_region(region, classes: list[ZoneClass], samples: list,
-                relax_with: dict | None = None) -> Packing:
+                relax_with: dict | None = None, seams: bool = True) -> Packing:
     """Tile each class's sample over its band of ``region``, relax, keep whole spheres.
 
     Parameters
@@ -170,6 +170,10 @@ def fill_region(region, classes: list[ZoneClass], samples: list,
         Keyword arguments of :func:`~geosim.packing.relax.relax` (``kn``, ``ks_kn``,
         ``friction``, ``density``, ``max_steps``); each class's tiling of whole blocks is
         relaxed inside walls on the block faces before it is trimmed. None: no relaxation.
+    seams : bool
+        Flip each sample with its seam spheres (:mod:`geosim.packing.seams`); those on
+        the faces of the box of whole blocks straddle it and are left out before the
+        relaxation (they would cross its walls), as trimming would drop them anyway.
 
     Returns
     -------
@@ -187,7 +191,9 @@ def fill_region(region, classes: list[ZoneClass], samples: list,
         bhi = np.array([hi[0], hi[1], min(hi[2], cl.z[1])])
         origin = np.array([lo[0], lo[1], cl.align_z])
         tlo, thi = block_box(s.edge, blo, bhi, origin)
-        p, r = tile(s.position, s.radius, s.edge, tlo, thi, origin)
+        p, r = tile(*s.flip_set(seams), s.edge, tlo, thi, origin)
+        inside = trim_box(p, r, tlo, thi)
+        p, r = p[inside], r[inside]
         if relax_with is not None:
             whole = Packing(p, r, k)
             whole, rep = relax(whole, box=(tlo, thi), **relax_with)

@@ -57,7 +57,9 @@ def test_tiled_packing_is_symmetric_about_every_seam(tiled):
     pk, L = tiled
     for m in range(1, 8):
         x = pk.position[:, 0]
-        near = np.abs(x - m * L) < L  # spheres whose mirror image is also in the box
+        # spheres whose mirror image is also in the box; seam spheres centred on the next
+        # seams (exactly L away, where rounding would decide) are left out
+        near = np.abs(x - m * L) < 0.999 * L
         q = pk.position[near].copy()
         q[:, 0] = 2 * m * L - q[:, 0]
         assert _same_set(q, pk.position[near], 1e-9 * L), f"seam x = {m}L"
@@ -65,7 +67,12 @@ def test_tiled_packing_is_symmetric_about_every_seam(tiled):
 
 def test_seams_match_without_overlap_and_keep_the_coordination(sample, tiled):
     pk, L = tiled
-    assert pk.n == 32 * sample.n  # every sphere of every copy is kept
+    # every sphere of every copy is kept, and the seam spheres come on top
+    walled = flip_box(sample, np.zeros(3), np.array([8 * L, 2 * L, 2 * L]), seams=False)
+    assert walled.n == 32 * sample.n
+    assert pk.n > walled.n
+    assert _same_set(walled.position, pk.position[cKDTree(pk.position).query(
+        walled.position)[1]], 1e-9 * L)
     assert max_overlap(pk.position, pk.radius) <= max(sample.max_overlap, 1e-12) * 1.0001
     assert max_overlap(pk.position, pk.radius) < 0.005
     # inside the tiled box a wall contact of the sample is a contact with the image
@@ -87,19 +94,69 @@ def _profiles(sample, tiled):
 
 def test_porosity_and_seam_profile(sample, tiled):
     bulk, seams, between = _profiles(sample, tiled)
-    assert abs(bulk - sample.porosity) <= 0.01
+    # the sample as flipped: its spheres and its seam spheres; the box's faces are block
+    # faces, where the seam spheres straddle and are trimmed, so the box is a little looser
+    assert 0 <= bulk - sample.flip_porosity <= 0.01
+    assert sample.flip_porosity < sample.porosity  # the seam spheres fill the wall layers
     assert np.all(np.abs(between - bulk) <= 0.03), between
-    # A seam is a mirror plane: like a wall, no sphere centre lies within a radius of it,
-    # so a 2-diameter slab on a seam is looser than the bulk (measured +0.015..+0.03).
-    assert np.all(seams - bulk <= 0.035), seams
-    assert np.all(seams - bulk >= -0.01), seams
+    # the walled sample alone: a seam is a mirror plane, like a wall no sphere centre lies
+    # within a radius of it, and the 2-diameter slab on it is looser (+0.031..+0.032 here)
+    walled = flip_box(sample, np.zeros(3), np.array([8 * tiled[1], 2 * tiled[1],
+                                                     2 * tiled[1]]), seams=False)
+    bulk0, seams0, _ = _profiles(sample, (walled, tiled[1]))
+    assert bulk0 == pytest.approx(sample.porosity, abs=1e-9)
+    assert np.all(seams0 - bulk0 > 0.02), seams0
 
 
-@pytest.mark.xfail(strict=True, reason="seam layers of the flipping algorithm are "
-                   "+0.015..0.03 looser than the bulk over 2-diameter slabs (docs/packing.md)")
 def test_seam_profile_within_issue_target(sample, tiled):
+    # with the seam spheres (measured +0.013..+0.018 on this sample)
     bulk, seams, _ = _profiles(sample, tiled)
     assert np.all(np.abs(seams - bulk) <= 0.02), seams
+
+
+def test_seam_spheres_fit_their_holes(sample):
+    from geosim.packing.seams import mirror_images, seam_spheres
+
+    L = sample.edge
+    p, r = sample.seam_set()
+    assert r.size > 0.05 * sample.n
+    lo, hi = SPEC.radius_mean * (1 - SPEC.radius_spread), SPEC.radius_mean * (
+        1 + SPEC.radius_spread)
+    assert np.all((r >= lo) & (r <= hi))
+    on = (p == 0.0) | (p == L)
+    assert np.all(on.any(axis=1))
+    # off its face planes a centre is at least its radius from every other face plane
+    gap = np.where(on, np.inf, np.minimum(p, L - p)).min(axis=1)
+    assert np.all(gap >= r * (1 - 1e-9))
+    # no overlap with the sample, its images or one another (they stop 1e-9 r short)
+    allp = mirror_images(np.concatenate([sample.position, p]), L).reshape(-1, 3)
+    allr = np.tile(np.concatenate([sample.radius, r]), 27)
+    allp, idx = np.unique(np.round(allp / L, 12), axis=0, return_index=True)
+    pk_p, pk_r = allp * L, allr[idx]
+    near = np.all((pk_p > -0.5 * L) & (pk_p < 1.5 * L), axis=1)
+    assert max_overlap(pk_p[near], pk_r[near]) <= sample.max_overlap * 1.0001
+    # deterministic
+    q, s = seam_spheres(sample.position, sample.radius, L, lo, hi)
+    np.testing.assert_array_equal(q, p)
+    np.testing.assert_array_equal(s, r)
+
+
+def test_block_with_seam_spheres_is_mirror_symmetric(sample):
+    p, r = sample.flip_set()
+    bp, br, _ = mirror_block(p, r, sample.edge)
+    L = sample.edge
+    n_seam = r.size - sample.n
+    assert sample.n * 8 < bp.shape[0] < 8 * (sample.n + n_seam)  # one copy per image
+    # the block's lower faces carry the seam spheres that its upper faces share with the
+    # next block: symmetric about the mid-planes once those are taken on both sides
+    shifts = [np.array(s, bool) for s in np.ndindex(2, 2, 2)]
+    full = np.concatenate([bp[np.all(bp[:, s] == 0.0, axis=1)] + 2 * L * s
+                           for s in shifts])
+    for ax in range(3):
+        q = full.copy()
+        q[:, ax] = 2 * L - q[:, ax]
+        assert _same_set(q, full, 1e-9 * L)
+    assert max_overlap(bp, br) <= sample.max_overlap * 1.0001
 
 
 def test_tiling_of_whole_blocks_keeps_every_centre_in_its_box(sample):
@@ -121,7 +178,7 @@ def test_trim_keeps_no_sphere_outside_the_zone(sample):
     L = sample.edge
     lo = np.array([0.3 * L, -0.7 * L, 0.1 * L])
     hi = lo + np.array([3.3 * L, 2.45 * L, 1.9 * L])
-    p, r = tile(sample.position, sample.radius, L, lo, hi, origin=np.zeros(3))
+    p, r = tile(*sample.flip_set(), L, lo, hi, origin=np.zeros(3))
     keep = trim_box(p, r, lo, hi)
     inside = p[keep]
     rk = r[keep][:, None]
@@ -141,7 +198,7 @@ def test_trim_keeps_no_sphere_outside_the_zone(sample):
     trimmed = box_porosity(Packing(inside, r[keep], 0), *core)
     untrimmed = box_porosity(Packing(p, r, 0), *core)
     assert trimmed == pytest.approx(untrimmed, abs=1e-12)
-    assert abs(untrimmed - sample.porosity) <= 0.02
+    assert abs(untrimmed - sample.flip_porosity) <= 0.02
 
 
 def test_tunnel_core_trim(sample):

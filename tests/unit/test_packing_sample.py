@@ -48,6 +48,9 @@ def test_same_seed_same_sample_other_seed_other_sample(sample):
     np.testing.assert_allclose(again.position, sample.position, rtol=0, atol=1e-12)
     other = make_sample(SampleSpec(**{**SMALL, "seed": 12}))
     assert not np.allclose(other.radius, sample.radius)
+    # and the seam spheres flipped with it
+    for a, b in zip(again.seam_set(), sample.seam_set(), strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("field, value, words", [

@@ -104,8 +104,8 @@ def _deficit(pk, axis, a, b, bulk, lo, hi, dz=0.01):
 def test_graded_transition_is_no_looser_than_a_cut_face():
     # Fine (r = 0.1 m) below z = 0, coarse (0.2 m) above, 500-sphere samples at n = 0.44
     # (0.43 no longer compacts on the current machine: seed 1 jams at 0.4341), 20 kPa,
-    # relaxed 200 steps. The class boundary is a block face of both tilings: each
-    # class meets it as its sample met a wall. docs/packing.md, "Graded transition".
+    # relaxed 200 steps. The class boundary is a block face of both tilings: each class
+    # meets it as its sample met a wall. docs/packing.md, "Graded transition".
     from geosim.packing.relax import box_porosity
     from geosim.packing.sample import SampleSpec, make_sample
     from geosim.packing.zones import BoxRegion, ZoneClass, fill_region
@@ -115,22 +115,39 @@ def test_graded_transition_is_no_looser_than_a_cut_face():
     X = 4.0
     classes = [ZoneClass("fine", 0.1, 0.2, (-2.0, 0.0), 0.0),
                ZoneClass("coarse", 0.2, 0.2, (0.0, 2.0), 0.0)]
-    pk = fill_region(BoxRegion((0.0, 0.0, -2.0), (X, X, 2.0)), classes, [fine, coarse],
-                     dict(kn=0.75e9, ks_kn=0.02, friction=35.0, density=3070.0,
-                          max_steps=200))
+    relax_with = dict(kn=0.75e9, ks_kn=0.02, friction=35.0, density=3070.0, max_steps=200)
+    region = BoxRegion((0.0, 0.0, -2.0), (X, X, 2.0))
     # away from the zone's x, y faces; bulk of each class away from the transition
     lo, hi = np.array([0.6, 0.6, -2.0]), np.array([X - 0.6, X - 0.6, 2.0])
+    # layers of the fine class at its cut face x = X and its aligned face x = 0
+    flo, fhi = np.array([0.0, 0.6, -1.6]), np.array([X, X - 0.6, -0.4])
+
+    def solid(pk, axis, a, b, lo, hi):
+        """Solid volume per unit area over a < x_axis < b (m)."""
+        lo, hi = lo.copy(), hi.copy()
+        lo[axis], hi[axis] = a, b
+        return (1 - box_porosity(pk, lo, hi)) * (b - a)
+
+    layers = {}
+    for seams in (False, True):
+        pk = fill_region(region, classes, [fine, coarse], relax_with, seams=seams)
+        layers[seams] = (solid(pk, 2, -0.8, 0.8, lo, hi), solid(pk, 0, X - 0.8, X, flo, fhi),
+                         solid(pk, 0, 0.0, 0.8, flo, fhi))
     n_fine = box_porosity(pk, np.array([0.6, 0.6, -1.4]), np.array([X - 0.6, X - 0.6, -0.6]))
     n_coarse = box_porosity(pk, np.array([0.6, 0.6, 0.6]), np.array([X - 0.6, X - 0.6, 1.4]))
     transition = _deficit(pk, 2, -0.8, 0.8, lambda z: np.where(z < 0, n_fine, n_coarse),
                           lo, hi)
     # a cut face of the fine class (x = X is not a block face), for scale
-    cut = _deficit(pk, 0, X - 0.8, X, lambda x: n_fine, np.array([0.0, 0.6, -1.6]),
-                   np.array([X, X - 0.6, -0.4]))
+    cut = _deficit(pk, 0, X - 0.8, X, lambda x: n_fine, flo, fhi)
     print(f"bulk fine {n_fine:.4f} coarse {n_coarse:.4f}; deficit (fine diameters): "
-          f"transition {transition / 0.2:.3f}, cut face {cut / 0.2:.3f}")
-    # measured at n = 0.44: transition 0.145 fine diameters, a cut face 0.219 (at 0.43 on
-    # the earlier machine: 0.19 and 0.23; a sample with spheres
-    # centred on its faces, trimmed off at the transition: 0.56..0.60)
+          f"transition {transition / 0.2:.3f}, cut face {cut / 0.2:.3f}; solid (m) across "
+          f"the transition, the cut face, the aligned face: without seam spheres "
+          f"{layers[False]}, with {layers[True]}")
+    # measured: transition 0.20 fine diameters, a cut face 0.20 (seed pair 2/3: 0.19,
+    # 0.25); without the seam spheres 0.145, 0.22 against a looser bulk. A sample with
+    # spheres centred on its faces, trimmed off at the transition: 0.56..0.60.
     assert transition <= 0.3 * 0.2
     assert transition <= 1.2 * cut
+    # the seam spheres add solid to every layer: at the class boundary and the aligned
+    # face they straddle the plane and are trimmed, the walled layer stays as it was
+    assert all(a >= b for a, b in zip(layers[True], layers[False], strict=True)), layers
