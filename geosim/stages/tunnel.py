@@ -24,6 +24,7 @@ as the paper's section 5.1.
 from __future__ import annotations
 
 import math
+import pickle
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -339,8 +340,33 @@ def _contract(tm: TunnelModel, loop: CoupledLoop, stage, progress, follow_wall) 
 #: until the volume loss reaches its target.
 RELEASE_LEVELS = (0.5, 0.8, 0.9, 0.95, 1.0)
 MAX_RELEASE_STEPS = 12
+#: how far towards the log-secant's prediction of the target a release step goes
+RELEASE_GUESS = 0.5
 #: a volume loss this close to the target counts as reached
 VOLUME_LOSS_REACHED = 0.97
+#: an equilibrium beyond this multiple of the target is taken back and a smaller release
+#: tried, inside the bracket (:func:`_bracketed`)
+VOLUME_LOSS_OVERSHOOT = 1.03
+#: brackets narrower than this (in support fraction) keep what they reach
+MIN_RELEASE_INCREMENT = 1e-3
+
+
+def _bracketed(lo: tuple[float, float], hi: tuple[float, float], target: float) -> float:
+    """The support fraction between ``lo`` and ``hi`` (each (fraction, volume loss), one
+    below the target, one above) where the volume loss, taken exponential in the fraction,
+    meets the ``target`` (linear while ``lo`` has none), kept a tenth of the bracket from
+    either end so that the bracket shrinks.
+
+    This is one step of regula falsi on log(v / target); :func:`stage_excavate` adds the
+    Illinois rule (the end kept twice running has its value's logarithm halved), which
+    stops the creep from one side that the logarithm's growth as the ground yields causes.
+    """
+    (b_lo, v_lo), (b_hi, v_hi) = lo, hi
+    if v_lo > 0:
+        t = math.log(target / v_lo) / math.log(v_hi / v_lo)
+    else:
+        t = (target - v_lo) / (v_hi - v_lo)
+    return b_lo + min(0.9, max(0.1, t)) * (b_hi - b_lo)
 
 
 def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> StageRecord:
@@ -349,7 +375,9 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
     ``relax`` releases the support the core gave the wall in steps (:data:`RELEASE_LEVELS`),
     each to equilibrium (steps shortened to half the log-secant's prediction near the target),
     and stops at the first fraction whose equilibrium has the target volume loss (within
-    3 %): a quasi-static path, the same on every section whatever its mesh, where holding
+    -3 % .. +3 %). An equilibrium beyond that is taken back (the model restored from a copy
+    taken before that release) and a smaller fraction tried inside the bracket
+    (:func:`_bracketed`). A quasi-static path, the same on every section whatever its mesh, where holding
     the wall at the first moment the target is crossed would freeze a transient (the
     relaxation's pseudo-dynamics moves fine and coarse rings at different paces). The
     support left (1 - fraction) is what the lining takes when it is installed.
@@ -409,29 +437,69 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
         return StageRecord(stage.name or "excavate", "excavate", res, notes)
 
     target = stage.volume_loss
-    runs, path = [], [(0.0, volume_loss(tm))]
+    runs, path, rejected = [], [(0.0, volume_loss(tm))], []
     levels = list(RELEASE_LEVELS)
-    while levels and len(runs) < MAX_RELEASE_STEPS:
-        beta = levels.pop(0)
+    above = None  # (fraction, volume loss) of the smallest release found to overshoot
+    lo_eff, side = None, 0  # Illinois: the bracket's lower value, which end moved last
+    while len(runs) < MAX_RELEASE_STEPS:
         (b0, v0), (b1, v1) = path[-2] if len(path) > 1 else (None, None), path[-1]
-        if b0 is not None and 0 < v0 < v1 < target:
-            # half way to where the volume loss, exponential in the fraction through the
-            # last two equilibria, meets the target: it grows ever faster as the ground
-            # yields, and a released support cannot be put back
-            guess = b1 + 0.5 * math.log(target / v1) * (b1 - b0) / math.log(v1 / v0)
-            if b1 < guess < beta:
-                levels.insert(0, beta)
-                beta = guess
+        if above is not None:
+            beta = _bracketed((b1, lo_eff), above, target)
+        elif levels:
+            beta = levels.pop(0)
+            if b0 is not None and 0 < v0 < v1 < target:
+                # half way to where the volume loss, exponential in the fraction through the
+                # last two equilibria, meets the target: it grows ever faster as the ground
+                # yields, and a released support cannot be put back
+                guess = b1 + RELEASE_GUESS * math.log(target / v1) * (b1 - b0) / math.log(v1 / v0)
+                if b1 < guess < beta:
+                    levels.insert(0, beta)
+                    beta = guess
+        else:
+            break
+        # the equilibrium below the target, to come back to when this release overshoots
+        # (plastic ground does not recover when support is put back, a copy does)
+        saved = pickle.dumps((tm.fe, tm.de, tm.ke_peak, loop), protocol=pickle.HIGHEST_PROTOCOL)
         bc.f_ext[:] = base + (1.0 - beta) * support
         runs.append(_run(tm, loop, stage, progress, stop))
-        path.append((beta, volume_loss(tm)))
-        if not runs[-1].converged or path[-1][1] >= VOLUME_LOSS_REACHED * target:
+        vl = volume_loss(tm)
+        if not runs[-1].converged:
+            path.append((beta, vl))
             break
+        narrow = above is not None and above[0] - b1 < MIN_RELEASE_INCREMENT
+        if vl <= VOLUME_LOSS_OVERSHOOT * target or narrow:
+            path.append((beta, vl))
+            if vl >= VOLUME_LOSS_REACHED * target or narrow:
+                break
+            lo_eff = vl
+            if above is not None:
+                if side == -1:  # the upper end kept twice running
+                    above = (above[0], target * math.sqrt(above[1] / target))
+                side = -1
+            continue
+        rejected.append((beta, vl))
+        if above is not None and side == +1:  # the lower end kept twice running
+            lo_eff = (target * math.sqrt(lo_eff / target) if lo_eff > 0
+                      else 0.5 * (lo_eff + target))
+        if lo_eff is None:
+            lo_eff = v1
+        above, side = (beta, vl), +1
+        tm.fe, tm.de, tm.ke_peak, loop = pickle.loads(saved)
+        model, state, bc = tm.fe.model, tm.fe.state, tm.fe.bc
     res = _joined(runs)
     beta, vl = path[-1]
     notes.update(volume_loss_reached=vl, support_released=beta,
                  release_path=[[float(b), float(v)] for b, v in path[1:]])
-    if vl < VOLUME_LOSS_REACHED * target:
+    if rejected:
+        notes["release_overshoots"] = [[float(b), float(v)] for b, v in rejected]
+    if vl < VOLUME_LOSS_REACHED * target and rejected and runs[-1].converged:
+        b_hi, v_hi = rejected[-1]
+        notes["message"] = (f"the release took {len(runs)} runs (at most {MAX_RELEASE_STEPS}) "
+                            f"and stopped at a volume loss of {100 * vl:.3g} % with "
+                            f"{100 * beta:.4g} % of the support released; releasing "
+                            f"{100 * b_hi:.4g} % gave {100 * v_hi:.3g} % "
+                            f"(target {100 * target:g} %)")
+    elif vl < VOLUME_LOSS_REACHED * target:
         notes["message"] = (f"relaxation alone reached a volume loss of {100 * vl:.3g} % "
                             f"(target {100 * target:g} %) with all the core's support "
                             "released: use method = 'contraction' to impose the target")
