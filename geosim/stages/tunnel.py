@@ -155,11 +155,13 @@ def _loop(tm: TunnelModel) -> CoupledLoop:
 
 
 def _run(tm: TunnelModel, loop: CoupledLoop, stage, progress, stop=None,
-         check_every: int = 50, min_steps: int = 20) -> StageResult:
+         check_every: int = 50, min_steps: int = 20, loosen: float = 1.0) -> StageResult:
+    """Run ``loop`` to the scene's equilibrium; ``loosen`` multiplies the FE force and
+    energy tolerances (the DE one stays)."""
     s = tm.scene.solver
     loop.ke_floor = tm.ke_peak
     max_steps = stage.max_steps or s.max_steps
-    res = loop.run(s.force_tolerance, s.energy_tolerance, max_steps,
+    res = loop.run(loosen * s.force_tolerance, loosen * s.energy_tolerance, max_steps,
                    check_every=check_every, min_steps=min(min_steps, max_steps),
                    progress=progress, stop=stop,
                    de_force_tol=s.de_force_tolerance if tm.de is not None else None)
@@ -349,6 +351,8 @@ VOLUME_LOSS_REACHED = 0.97
 VOLUME_LOSS_OVERSHOOT = 1.03
 #: brackets narrower than this (in support fraction) keep what they reach
 MIN_RELEASE_INCREMENT = 1e-3
+#: a release is first run to this multiple of the scene's FE force and energy tolerances
+EXPLORE_LOOSEN = 10.0
 
 
 def _bracketed(lo: tuple[float, float], hi: tuple[float, float], target: float) -> float:
@@ -441,6 +445,7 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
     levels = list(RELEASE_LEVELS)
     above = None  # (fraction, volume loss) of the smallest release found to overshoot
     lo_eff, side = None, 0  # Illinois: the bracket's lower value, which end moved last
+    full = False  # whether the last run went to the scene's tolerances
     while len(runs) < MAX_RELEASE_STEPS:
         (b0, v0), (b1, v1) = path[-2] if len(path) > 1 else (None, None), path[-1]
         if above is not None:
@@ -461,8 +466,15 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
         # (plastic ground does not recover when support is put back, a copy does)
         saved = pickle.dumps((tm.fe, tm.de, tm.ke_peak, loop), protocol=pickle.HIGHEST_PROTOCOL)
         bc.f_ext[:] = base + (1.0 - beta) * support
-        runs.append(_run(tm, loop, stage, progress, stop))
-        vl = volume_loss(tm)
+        # to a loose equilibrium first: enough to place the volume loss against the target
+        # (the tail to the scene's tolerance is most of a run's steps); only a release
+        # that lands near the target is taken on to it
+        runs.append(_run(tm, loop, stage, progress, stop, loosen=EXPLORE_LOOSEN))
+        vl, full = volume_loss(tm), False
+        if runs[-1].converged and VOLUME_LOSS_REACHED * target <= vl \
+                <= VOLUME_LOSS_OVERSHOOT * target:
+            runs.append(_run(tm, loop, stage, progress, stop))
+            vl, full = volume_loss(tm), True
         if not runs[-1].converged:
             path.append((beta, vl))
             break
@@ -486,6 +498,10 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
         above, side = (beta, vl), +1
         tm.fe, tm.de, tm.ke_peak, loop = pickle.loads(saved)
         model, state, bc = tm.fe.model, tm.fe.state, tm.fe.bc
+        full = False
+    if runs[-1].converged and not full:  # the last release kept was run loose only
+        runs.append(_run(tm, loop, stage, progress, stop))
+        path[-1] = (path[-1][0], volume_loss(tm))
     res = _joined(runs)
     beta, vl = path[-1]
     notes.update(volume_loss_reached=vl, support_released=beta,
