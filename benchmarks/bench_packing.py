@@ -1,10 +1,13 @@
 """Flipping against direct generation (issue 6). Prints one table; record it in docs/packing.md.
 
     python benchmarks/bench_packing.py [--sizes 50000 200000 500000] [--direct 1000 2000 4000]
+                                       [--no-seams]
 
-Flipping: one sample (``--sample`` spheres) generated and compacted, tiled over a box of
-kx·ky·kz whole 2L blocks (N = 8·kx·ky·kz·n_sample, closest to the requested N), relaxed
-briefly (``--relax`` steps). The time includes the sample. Direct generation compacts all
+Flipping: one sample (``--sample`` spheres) generated and compacted, with its seam spheres
+(``Sample.flip_set``, as the zones flip it; ``--no-seams``: the walled sample alone), tiled
+over a box of kx·ky·kz whole 2L blocks (N ≈ 8·kx·ky·kz·n_sample, closest to the requested
+N), the seam spheres straddling that box left out, relaxed briefly (``--relax`` steps).
+The time includes the sample and its seam spheres. Direct generation compacts all
 N spheres with the same method; it is measured at the ``--direct`` sizes and extrapolated
 to N with the fitted power law ``t = a·N^b`` (direct generation of 5e5 spheres would take
 hours on this machine); the table marks extrapolated numbers.
@@ -25,7 +28,7 @@ from geosim.packing.sample import SampleSpec, make_sample
 BASE = dict(radius_mean=0.065, radius_spread=0.2, porosity=0.43, stress=100e3, seed=2011)
 
 
-def flipped(sample, n_target: int, relax_steps: int):
+def flipped(sample, n_target: int, relax_steps: int, seams: bool = True):
     """Cube holding ~n_target spheres, built from ``sample``; returns figures."""
     t0 = time.perf_counter()
     c0 = time.process_time()
@@ -35,7 +38,9 @@ def flipped(sample, n_target: int, relax_steps: int):
     k = min(combos, key=lambda abc: (abs(np.prod(abc) - t) / t, abc[0] - abc[2]))
     lo, hi = np.zeros(3), 2 * sample.edge * np.array(k, float)
     blo, bhi = block_box(sample.edge, lo, hi)
-    p, r = tile(sample.position, sample.radius, sample.edge, blo, bhi)
+    p, r = tile(*sample.flip_set(seams), sample.edge, blo, bhi)
+    inside = trim_box(p, r, blo, bhi)  # seam spheres on the box's faces straddle it
+    p, r = p[inside], r[inside]
     t_tile = time.perf_counter() - t0
     from geosim.packing.flip import Packing
 
@@ -55,6 +60,8 @@ def main() -> None:
     ap.add_argument("--direct", type=int, nargs="+", default=[1000, 2000, 4000])
     ap.add_argument("--sample", type=int, default=2000)
     ap.add_argument("--relax", type=int, default=200)
+    ap.add_argument("--no-seams", action="store_true",
+                    help="flip the walled sample without its seam spheres")
     a = ap.parse_args()
 
     # CPU seconds (all threads) beside the wall time: on a shared machine the wall time
@@ -77,9 +84,13 @@ def main() -> None:
     t0 = time.perf_counter()
     c0 = time.process_time()
     sample = make_sample(SampleSpec(n_spheres=a.sample, **BASE))
+    t_compact = time.perf_counter() - t0
+    n_seam = 0 if a.no_seams else len(sample.seam_set()[1])  # computed once, then kept
     t_sample = time.perf_counter() - t0
     c_sample = time.process_time() - c0
-    print(f"sample  n={sample.n}  {t_sample:.1f} s  porosity {sample.porosity:.4f}  "
+    print(f"sample  n={sample.n}  {t_sample:.1f} s (compaction {t_compact:.1f} s, "
+          f"{n_seam} seam spheres {t_sample - t_compact:.1f} s)  porosity "
+          f"{sample.porosity:.4f} (as flipped {sample.flip_porosity:.4f})  "
           f"Z(walls) {sample.coordination:.3f}  max overlap {sample.max_overlap:.4%}",
           flush=True)
     print("| N | flipping (s) | of which sample / tile / relax (s) | direct (s) | ratio | "
@@ -87,7 +98,7 @@ def main() -> None:
           "porosity | seam slab 2d (min..max) | seam slab 1d (max) | max overlap | Z core |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for n in a.sizes:
-        pk, (lo, hi), f = flipped(sample, n, a.relax)
+        pk, (lo, hi), f = flipped(sample, n, a.relax, seams=not a.no_seams)
         total = t_sample + f["time"]
         measured = [d for d in direct if d[0] == pk.n]
         t_direct = measured[0][1] if measured else math.exp(loga) * pk.n**b
