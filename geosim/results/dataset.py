@@ -123,7 +123,9 @@ def build_dataset(layout: ResultsLayout, snaps: list[StageSnapshot], scene_toml:
                                        np.array([s.unbalanced_force for s in snaps]), "1",
                                        "final unbalanced-force ratio of the stage"),
         "stage_volume_loss": _var(("stage",), np.array([s.volume_loss for s in snaps]), "1",
-                                  "tunnel volume loss reached (fraction of the tunnel area)"),
+                                  "tunnel volume loss reached (fraction of the tunnel area), mean "
+                                  "over the wall rings; with a DE zone over those a diameter or "
+                                  "more from it"),
         "stage_kind": _var(("stage",), np.array([s.kind for s in snaps], dtype=object), "",
                            "kind of stage"),
         # NUL cannot be stored in a netCDF character array (it is the padding): dropped

@@ -123,16 +123,59 @@ def boundary_conditions(tm: TunnelModel, gravity: bool = True):
     return bc
 
 
-def volume_loss(tm: TunnelModel) -> float:
-    """Mean over the wall rings of 1 − A/A0 (A: area enclosed by the displaced ring)."""
+def ring_losses(tm: TunnelModel) -> tuple[np.ndarray, np.ndarray]:
+    """Axial position (m) and 1 − A/A0 of every wall ring (A: the area the displaced ring
+    encloses, A0 the original)."""
     x0 = tm.mesh.nodes
     u = tm.fe.state.u
-    losses = []
+    y, losses = [], []
     for ids in tm.wall_rings:
         a0 = _area(x0[ids, 0], x0[ids, 2])
         a = _area(x0[ids, 0] + u[ids, 0], x0[ids, 2] + u[ids, 2])
+        y.append(float(x0[ids, 1].mean()))
         losses.append(1.0 - a / a0)
-    return float(np.mean(losses))
+    return np.array(y), np.array(losses)
+
+
+def loss_rings(tm: TunnelModel, y: np.ndarray) -> np.ndarray:
+    """Which rings (mask over ``y``) the volume loss of the excavation is measured on.
+
+    All of them without a DE zone. With one, the rings at least two tunnel diameters along
+    the axis from the zone's span (else one diameter, else outside the span, else all): the
+    FE sections, which behave as the FE-only run's (released by the same fraction they carry
+    the same lining forces to 1 %, docs/validation.md), while the rings in and next to the
+    zone move more, up to twice as much. The DE zone is a window on the same excavation,
+    so it must not set how far the whole tunnel is released.
+    """
+    zone = tm.scene.de_zone if tm.de is not None else None
+    if zone is None:
+        return np.ones(len(y), bool)
+    y0, y1 = zone.y
+    gap = np.maximum(y0 - y, y - y1)  # > 0 outside the span
+    d = tm.scene.tunnel.diameter
+    for mask in (gap >= 2 * d, gap >= d, gap > 0):
+        if mask.any():
+            return mask
+    return np.ones(len(y), bool)
+
+
+def _loss_notes(tm: TunnelModel) -> dict:
+    """With a DE zone: the volume loss over all rings and over those in the zone's span."""
+    if tm.de is None:
+        return {}
+    y, losses = ring_losses(tm)
+    y0, y1 = tm.scene.de_zone.y
+    inside = (y >= y0) & (y <= y1)
+    out = {"volume_loss_all_rings": float(losses.mean())}
+    if inside.any():
+        out["volume_loss_de_section"] = float(losses[inside].mean())
+    return out
+
+
+def volume_loss(tm: TunnelModel) -> float:
+    """Mean of 1 − A/A0 over the wall rings of :func:`loss_rings`."""
+    y, losses = ring_losses(tm)
+    return float(np.mean(losses[loss_rings(tm, y)]))
 
 
 def _area(x, z) -> float:
@@ -434,10 +477,12 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
     if stage.method == "lining_contraction":
         runs = [_contract(tm, loop, stage, progress, stop)]
         notes["volume_loss_reached"] = volume_loss(tm)
+        notes.update(_loss_notes(tm))
         return StageRecord(stage.name or "excavate", "excavate", runs[0], notes)
     if stage.method != "relax" or stage.volume_loss <= 0:
         res = _run(tm, loop, stage, progress, stop)
         notes["volume_loss_reached"] = volume_loss(tm)
+        notes.update(_loss_notes(tm))
         return StageRecord(stage.name or "excavate", "excavate", res, notes)
 
     target = stage.volume_loss
@@ -505,7 +550,7 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
     res = _joined(runs)
     beta, vl = path[-1]
     notes.update(volume_loss_reached=vl, support_released=beta,
-                 release_path=[[float(b), float(v)] for b, v in path[1:]])
+                 release_path=[[float(b), float(v)] for b, v in path[1:]], **_loss_notes(tm))
     if rejected:
         notes["release_overshoots"] = [[float(b), float(v)] for b, v in rejected]
     if vl < VOLUME_LOSS_REACHED * target and rejected and runs[-1].converged:

@@ -89,3 +89,38 @@ def test_sphere_contact_forces_carry_the_zone_stress(coupled):
     assert 0.85 < lhs / (trace * np.prod(hi - lo)) < 1.25
     gone = ~ds.particle_active.sel(stage="void_1.5").values.astype(bool)
     assert gone.any() and (ds.particle_contact_force.sel(stage="void_1.5").values[gone] == 0).all()
+
+
+@pytest.fixture(scope="module")
+def fe_only(tmp_path_factory):
+    import tomllib
+    from pathlib import Path
+
+    from geosim.scene.load import validate_scene
+
+    raw = tomllib.loads((Path(__file__).resolve().parents[2] / "workflows" /
+                         "tunnel_quick.toml").read_text())
+    raw["de_zone"]["enabled"] = False
+    raw["stages"] = raw["stages"][:3]
+    out = tmp_path_factory.mktemp("fe_only")
+    run_scene(validate_scene(raw), out, say=lambda *_: None)
+    return xr.open_dataset(out / "results.nc")
+
+
+def test_fe_sections_far_from_the_zone_match_the_fe_only_run(coupled, fe_only):
+    """The volume loss is measured on the rings two diameters or more from the DE zone, so
+    the DE section (a weaker window: 1.9 % there against 1.0 %) does not set how far the
+    whole tunnel is released; the end sections then carry the FE-only run's lining forces
+    (measured +4 % on moments and thrusts at y = 1.1 m and 18.9 m; with the volume loss
+    averaged over every ring, as before, +16..+24 %: the release stopped at 78 % against
+    82.9 %)."""
+    summary, ds, _ = coupled
+    exc = summary["stages_run"][1]
+    assert exc["volume_loss_de_section"] > 1.3 * exc["volume_loss_reached"]
+    for y in (ds.section.values[0], ds.section.values[-1]):
+        for var in ("lining_moment", "lining_thrust"):
+            a = ds[var].sel(stage="line", section=y)
+            b = fe_only[var].sel(stage="line", section=y)
+            for angle in (0.0, 90.0):
+                ratio = float(a.interp(angle=angle) / b.interp(angle=angle))
+                assert abs(ratio - 1) < 0.05, (var, y, angle, ratio)
