@@ -34,11 +34,14 @@ def resolve_scene_path(scene: str | Path | None) -> Path:
     if scene is None:
         scene = DEFAULT_SCENE
     p = Path(scene)
-    if p.exists():
+    if p.exists() and not p.is_dir():
         return p
+    # a bare name is a built-in scene even beside a folder of that name (a run's output)
     builtin = workflows_dir() / (p.name if p.suffix == ".toml" else f"{p.name}.toml")
     if builtin.exists() and len(p.parts) == 1:
         return builtin
+    if p.is_dir():
+        raise ConfigError(f"{str(scene)!r} is a folder, not a scene file")
     raise ConfigError(f"scene file not found: {str(scene)!r}")
 
 

@@ -56,3 +56,16 @@ def test_matched_ground_weight_makes_the_zone_weigh_what_the_ground_does():
     vol = de_zone_volume(scene)
     assert mass == pytest.approx(scene.materials["soil"].density * vol, rel=1e-12)
     assert particle_density(load_scene("tunnel_quick"), SimpleNamespace(radius=radius)) == 3070.0
+
+
+def test_a_folder_named_like_a_builtin_scene_does_not_hide_it(tmp_path, monkeypatch):
+    # a run's output folder is named after its scene: resuming from beside it must still
+    # find the built-in scene, and any other folder is refused by name
+    from geosim.errors import ConfigError
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "tunnel_quick").mkdir()
+    (tmp_path / "results").mkdir()
+    assert load_scene("tunnel_quick").name == "tunnel_quick"
+    with pytest.raises(ConfigError, match="'results' is a folder, not a scene file"):
+        load_scene("results")
