@@ -542,7 +542,7 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
             lo_eff = v1
         above, side = (beta, vl), +1
         tm.fe, tm.de, tm.ke_peak, loop = pickle.loads(saved)
-        model, state, bc = tm.fe.model, tm.fe.state, tm.fe.bc
+        state, bc = tm.fe.state, tm.fe.bc  # what stop() and the release steps use
         full = False
     if runs[-1].converged and not full:  # the last release kept was run loose only
         runs.append(_run(tm, loop, stage, progress, stop))
