@@ -28,6 +28,8 @@ class StageProgress:
         self.shown = False
         self.offset = 0  # steps of the earlier runs of the same stage
         self.prev = 0
+        #: what part of the stage is running (e.g. 'release 50 %'), shown after the label
+        self.detail = ""
 
     def eta(self) -> float:
         """Seconds to reach the tolerance from the decay over the last checks (inf if none)."""
@@ -53,7 +55,8 @@ class StageProgress:
         rate = step / now if now > 0 else 0.0
         eta = self.eta()
         eta_s = "?" if not math.isfinite(eta) else f"{eta:.0f} s"
-        line = (f"{self.label}: step {step:,}, {rate:,.0f} steps/s, unbalanced force "
+        label = f"{self.label} ({self.detail})" if self.detail else self.label
+        line = (f"{label}: step {step:,}, {rate:,.0f} steps/s, unbalanced force "
                 f"{ratio:.2e} (target {self.tol:.0e}), equilibrium in ~{eta_s}")
         if self.tty:
             self.stream.write("\r" + line.ljust(100))

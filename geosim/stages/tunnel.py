@@ -204,6 +204,8 @@ def _run(tm: TunnelModel, loop: CoupledLoop, stage, progress, stop=None,
     s = tm.scene.solver
     loop.ke_floor = tm.ke_peak
     max_steps = stage.max_steps or s.max_steps
+    if hasattr(progress, "tol"):  # show the tolerance this run is held to
+        progress.tol = loosen * s.force_tolerance
     res = loop.run(loosen * s.force_tolerance, loosen * s.energy_tolerance, max_steps,
                    check_every=check_every, min_steps=min(min_steps, max_steps),
                    progress=progress, stop=stop,
@@ -511,6 +513,8 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
         # (plastic ground does not recover when support is put back, a copy does)
         saved = pickle.dumps((tm.fe, tm.de, tm.ke_peak, loop), protocol=pickle.HIGHEST_PROTOCOL)
         bc.f_ext[:] = base + (1.0 - beta) * support
+        if hasattr(progress, "detail"):
+            progress.detail = f"support {100 * beta:.4g} % released"
         # to a loose equilibrium first: enough to place the volume loss against the target
         # (the tail to the scene's tolerance is most of a run's steps); only a release
         # that lands near the target is taken on to it
