@@ -410,7 +410,9 @@ class CoupledLoop:
         against ``de_force_tol`` and the energy criterion applies to the finite elements:
         a granular assembly never stops rearranging to the FE's 1e-4, and its kinetic
         energy comes in bursts. ``progress(step, ratio, energy_ratio)`` receives the ratio
-        on the FE scale (the DE one times force_tol / de_force_tol when those differ);
+        on the FE scale (the DE one times force_tol / de_force_tol when those differ), and a
+        ``progress`` whose ``split`` attribute is true also ``fe=``, ``de=`` and ``de_tol=``,
+        the two ratios and the DE tolerance, so that it can say which one holds the stage;
         ``stop(...)`` returning True ends the run there (e.g. a target reached).
 
         Every check also runs the numerical guard (:class:`StabilityGuard`): a non-finite
@@ -458,7 +460,10 @@ class CoupledLoop:
             hist_k.append(k)
             hist_f.append(ratio)
             if progress is not None:
-                progress(k, ratio, e_ratio)
+                if split and getattr(progress, "split", False):  # each part on its own scale
+                    progress(k, ratio, e_ratio, fe=fr, de=de_ratio, de_tol=de_force_tol)
+                else:
+                    progress(k, ratio, e_ratio)
             if k >= min_steps and self._converged(ratio, e_ratio, force_tol, energy_tol):
                 break
             if stop is not None and stop(k, ratio, e_ratio):

@@ -41,7 +41,11 @@ class StageProgress:
         rate = (math.log(r0) - math.log(r1)) / (t1 - t0)  # 1/s
         return max(0.0, (math.log(r1) - math.log(self.tol)) / rate)
 
-    def __call__(self, step: int, ratio: float, energy_ratio: float) -> None:
+    #: receives the FE and DE ratios apart (:meth:`CoupledLoop.run`)
+    split = True
+
+    def __call__(self, step: int, ratio: float, energy_ratio: float, fe: float | None = None,
+                 de: float | None = None, de_tol: float | None = None) -> None:
         if step < self.prev:  # a stage run in parts (settling, release levels): count on
             self.offset += self.prev
         self.prev = step
@@ -56,8 +60,12 @@ class StageProgress:
         eta = self.eta()
         eta_s = "?" if not math.isfinite(eta) else f"{eta:.0f} s"
         label = f"{self.label} ({self.detail})" if self.detail else self.label
-        line = (f"{label}: step {step:,}, {rate:,.0f} steps/s, unbalanced force "
-                f"{ratio:.2e} (target {self.tol:.0e}), equilibrium in ~{eta_s}")
+        if fe is not None and de is not None and de_tol:
+            force = (f"unbalanced force FE {fe:.2e} (target {self.tol:.0e}), "
+                     f"DE {de:.2e} ({de_tol:.0e})")
+        else:
+            force = f"unbalanced force {ratio:.2e} (target {self.tol:.0e})"
+        line = f"{label}: step {step:,}, {rate:,.0f} steps/s, {force}, equilibrium in ~{eta_s}"
         if self.tty:
             self.stream.write("\r" + line.ljust(100))
         else:

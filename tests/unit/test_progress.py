@@ -23,3 +23,11 @@ def test_steps_count_on_across_the_runs_of_a_stage():
     bar(400, 1e-2, 0.0)
     bar(50, 1e-2, 0.0)  # the next release starts its own count
     assert "step 450," in out.getvalue().splitlines()[-1]
+
+
+def test_a_coupled_line_says_which_ratio_holds_the_stage():
+    out = io.StringIO()
+    bar = StageProgress("stage 1/9 initial", 1e-4, stream=out, every_log=0.0)
+    bar(50, 2.8e-3, 0.0, fe=6.0e-5, de=2.8e-2, de_tol=1e-2)
+    last = out.getvalue().splitlines()[-1]
+    assert "FE 6.00e-05 (target 1e-04), DE 2.80e-02 (1e-02)" in last
