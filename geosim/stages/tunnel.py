@@ -418,6 +418,80 @@ def _bracketed(lo: tuple[float, float], hi: tuple[float, float], target: float) 
     return b_lo + min(0.9, max(0.1, t)) * (b_hi - b_lo)
 
 
+def _release_search(tm: TunnelModel, loop: CoupledLoop, base: np.ndarray, support: np.ndarray,
+                    stage, progress, stop):
+    """Release the wall's support by the fractions of :data:`RELEASE_LEVELS` (an
+    extrapolated guess inserted below a level when the last two equilibria point short of
+    it), each to equilibrium, until one has the target volume loss; an overshoot is taken
+    back (the model restored) and the bracket searched (:func:`_bracketed`).
+
+    Returns the loop (a new one after a restore), the runs, the kept path of (fraction,
+    volume loss) from the start, the rejected releases, and whether the last run went to
+    the scene's tolerances.
+    """
+    target = stage.volume_loss
+    runs, path, rejected = [], [(0.0, volume_loss(tm))], []
+    levels = list(RELEASE_LEVELS)
+    above = None  # (fraction, volume loss) of the smallest release found to overshoot
+    lo_eff, side = None, 0  # Illinois: the bracket's lower value, which end moved last
+    full = False  # whether the last run went to the scene's tolerances
+    while len(runs) < MAX_RELEASE_STEPS:
+        (b0, v0), (b1, v1) = path[-2] if len(path) > 1 else (None, None), path[-1]
+        if above is not None:
+            beta = _bracketed((b1, lo_eff), above, target)
+        elif levels:
+            beta = levels.pop(0)
+            if b0 is not None and 0 < v0 < v1 < target:
+                # half way to where the volume loss, exponential in the fraction through the
+                # last two equilibria, meets the target: it grows ever faster as the ground
+                # yields, and a released support cannot be put back
+                guess = b1 + RELEASE_GUESS * math.log(target / v1) * (b1 - b0) / math.log(v1 / v0)
+                if b1 < guess < beta:
+                    levels.insert(0, beta)
+                    beta = guess
+        else:
+            break
+        # the equilibrium below the target, to come back to when this release overshoots
+        # (plastic ground does not recover when support is put back, a copy does)
+        saved = pickle.dumps((tm.fe, tm.de, tm.ke_peak, loop), protocol=pickle.HIGHEST_PROTOCOL)
+        tm.fe.bc.f_ext[:] = base + (1.0 - beta) * support
+        if hasattr(progress, "detail"):
+            progress.detail = f"support {100 * beta:.4g} % released"
+        # to a loose equilibrium first: enough to place the volume loss against the target
+        # (the tail to the scene's tolerance is most of a run's steps); only a release
+        # that lands near the target is taken on to it
+        runs.append(_run(tm, loop, stage, progress, stop, loosen=EXPLORE_LOOSEN))
+        vl, full = volume_loss(tm), False
+        if runs[-1].converged and VOLUME_LOSS_REACHED * target <= vl \
+                <= VOLUME_LOSS_OVERSHOOT * target:
+            runs.append(_run(tm, loop, stage, progress, stop))
+            vl, full = volume_loss(tm), True
+        if not runs[-1].converged:
+            path.append((beta, vl))
+            break
+        narrow = above is not None and above[0] - b1 < MIN_RELEASE_INCREMENT
+        if vl <= VOLUME_LOSS_OVERSHOOT * target or narrow:
+            path.append((beta, vl))
+            if vl >= VOLUME_LOSS_REACHED * target or narrow:
+                break
+            lo_eff = vl
+            if above is not None:
+                if side == -1:  # the upper end kept twice running
+                    above = (above[0], target * math.sqrt(above[1] / target))
+                side = -1
+            continue
+        rejected.append((beta, vl))
+        if above is not None and side == +1:  # the lower end kept twice running
+            lo_eff = (target * math.sqrt(lo_eff / target) if lo_eff > 0
+                      else 0.5 * (lo_eff + target))
+        if lo_eff is None:
+            lo_eff = v1
+        above, side = (beta, vl), +1
+        tm.fe, tm.de, tm.ke_peak, loop = pickle.loads(saved)
+        full = False
+    return loop, runs, path, rejected, full
+
+
 def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> StageRecord:
     """Remove the core; the wall moves by one of the scene's methods (module docstring).
 
@@ -473,7 +547,7 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
 
     def stop(_k, _r, _e):
         if len(followers[0]):
-            follow(bc, state, *followers)
+            follow(tm.fe.bc, tm.fe.state, *followers)
         return False
 
     if stage.method == "lining_contraction":
@@ -488,66 +562,8 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
         return StageRecord(stage.name or "excavate", "excavate", res, notes)
 
     target = stage.volume_loss
-    runs, path, rejected = [], [(0.0, volume_loss(tm))], []
-    levels = list(RELEASE_LEVELS)
-    above = None  # (fraction, volume loss) of the smallest release found to overshoot
-    lo_eff, side = None, 0  # Illinois: the bracket's lower value, which end moved last
-    full = False  # whether the last run went to the scene's tolerances
-    while len(runs) < MAX_RELEASE_STEPS:
-        (b0, v0), (b1, v1) = path[-2] if len(path) > 1 else (None, None), path[-1]
-        if above is not None:
-            beta = _bracketed((b1, lo_eff), above, target)
-        elif levels:
-            beta = levels.pop(0)
-            if b0 is not None and 0 < v0 < v1 < target:
-                # half way to where the volume loss, exponential in the fraction through the
-                # last two equilibria, meets the target: it grows ever faster as the ground
-                # yields, and a released support cannot be put back
-                guess = b1 + RELEASE_GUESS * math.log(target / v1) * (b1 - b0) / math.log(v1 / v0)
-                if b1 < guess < beta:
-                    levels.insert(0, beta)
-                    beta = guess
-        else:
-            break
-        # the equilibrium below the target, to come back to when this release overshoots
-        # (plastic ground does not recover when support is put back, a copy does)
-        saved = pickle.dumps((tm.fe, tm.de, tm.ke_peak, loop), protocol=pickle.HIGHEST_PROTOCOL)
-        bc.f_ext[:] = base + (1.0 - beta) * support
-        if hasattr(progress, "detail"):
-            progress.detail = f"support {100 * beta:.4g} % released"
-        # to a loose equilibrium first: enough to place the volume loss against the target
-        # (the tail to the scene's tolerance is most of a run's steps); only a release
-        # that lands near the target is taken on to it
-        runs.append(_run(tm, loop, stage, progress, stop, loosen=EXPLORE_LOOSEN))
-        vl, full = volume_loss(tm), False
-        if runs[-1].converged and VOLUME_LOSS_REACHED * target <= vl \
-                <= VOLUME_LOSS_OVERSHOOT * target:
-            runs.append(_run(tm, loop, stage, progress, stop))
-            vl, full = volume_loss(tm), True
-        if not runs[-1].converged:
-            path.append((beta, vl))
-            break
-        narrow = above is not None and above[0] - b1 < MIN_RELEASE_INCREMENT
-        if vl <= VOLUME_LOSS_OVERSHOOT * target or narrow:
-            path.append((beta, vl))
-            if vl >= VOLUME_LOSS_REACHED * target or narrow:
-                break
-            lo_eff = vl
-            if above is not None:
-                if side == -1:  # the upper end kept twice running
-                    above = (above[0], target * math.sqrt(above[1] / target))
-                side = -1
-            continue
-        rejected.append((beta, vl))
-        if above is not None and side == +1:  # the lower end kept twice running
-            lo_eff = (target * math.sqrt(lo_eff / target) if lo_eff > 0
-                      else 0.5 * (lo_eff + target))
-        if lo_eff is None:
-            lo_eff = v1
-        above, side = (beta, vl), +1
-        tm.fe, tm.de, tm.ke_peak, loop = pickle.loads(saved)
-        state, bc = tm.fe.state, tm.fe.bc  # what stop() and the release steps use
-        full = False
+    loop, runs, path, rejected, full = _release_search(tm, loop, base, support, stage,
+                                                        progress, stop)
     if runs[-1].converged and not full:  # the last release kept was run loose only
         runs.append(_run(tm, loop, stage, progress, stop))
         path[-1] = (path[-1][0], volume_loss(tm))
