@@ -64,6 +64,14 @@ class Checkpoint:
         stopped there.
     note : str
         Why the run stopped, when it did.
+    frame : tuple or None
+        What the results are laid out on, (ResultsLayout, surface line, probe nodes), made
+        from the mesh before the first stage (the initial stage of a coupled run moves the
+        mesh's reference by the settlement): a resumed run writes the same coordinates.
+    partial : dict or None
+        The stage ``next_stage`` part-done (a ``relax`` excavation between two of its
+        releases, :func:`geosim.stages.tunnel.stage_excavate`): ``tm`` is then the model
+        at that point, and the stage goes on from there.
     """
 
     scene_hash: str
@@ -73,6 +81,8 @@ class Checkpoint:
     lines: list = field(default_factory=list)
     status: str = "running"
     note: str = ""
+    frame: tuple | None = None
+    partial: dict | None = None
     geosim_version: str = __version__
     format: int = FORMAT
 

@@ -20,7 +20,9 @@ def tunnel_layout(scene: TunnelScene, mesh) -> tuple[ResultsLayout, np.ndarray]:
     y_mid = _middle_y(scene)
     ys = mesh.nodes[surface, 1]
     y_line = ys[np.argmin(np.abs(ys - y_mid))]
-    line = surface[np.abs(ys - y_line) < 1e-9]
+    # the nodes of that plane; a mesh whose reference moved by the initial settlement (a
+    # resumed coupled run of a checkpoint without its layout) has them off it by microns
+    line = surface[np.abs(ys - y_line) < 1e-4 * scene.domain.length]
     line = line[np.argsort(mesh.nodes[line, 0])]
     return ResultsLayout(sections, angles, list(scene.probes), mesh.nodes.copy(),
                          mesh.nodes[line, 0].copy(), mesh.hex8.copy(),

@@ -68,10 +68,15 @@ def _run_tunnel(scene, mesh, out: Path, say, progress: bool, ck=None,
     digest = scene_hash(toml_text)
     ck_path = checkpoint_path(out)
     steps = stage_steps(scene)
+    partial = frame = None
     if ck is not None:
         tm, snaps, lines, first = ck.tm, list(ck.snapshots), list(ck.lines), ck.next_stage
+        # absent from checkpoints written before they existed
+        partial, frame = getattr(ck, "partial", None), getattr(ck, "frame", None)
         done = ", ".join(ln["name"] for ln in lines) or "none"
-        say(f"  resuming from {ck_path}: {first} of {len(steps)} stages done ({done})")
+        say(f"  resuming from {ck_path}: {first} of {len(steps)} stages done ({done})"
+            + (f"; stage {first + 1} part-done, {len(partial['search'].runs)} of its runs"
+               if partial is not None else ""))
     else:
         tm = build_tunnel(scene, mesh)
         if scene.de_zone is not None and scene.de_zone.enabled:
@@ -84,10 +89,13 @@ def _run_tunnel(scene, mesh, out: Path, say, progress: bool, ck=None,
             say(f"  {tm.de.n_spheres:,} spheres"
                 + (" (from the cache)" if tm.de.packing_hit else ""))
         snaps, lines, first = [], [], 0
-        save_checkpoint(ck_path, Checkpoint(digest, 0, tm))
-    layout, line = tunnel_layout(scene, tm.mesh)
-    layout.particle_radius = particle_radius(tm)
-    probes = probe_nodes(scene, tm.mesh)
+    if frame is None:
+        layout, line = tunnel_layout(scene, tm.mesh)
+        layout.particle_radius = particle_radius(tm)
+        frame = (layout, line, probe_nodes(scene, tm.mesh))
+    layout, line, probes = frame
+    if ck is None:
+        save_checkpoint(ck_path, Checkpoint(digest, 0, tm, frame=frame))
     stopped = ""
     if ck is not None and ck.status == "not_converged" and not keep_going:
         stopped = ck.note
@@ -99,8 +107,13 @@ def _run_tunnel(scene, mesh, out: Path, say, progress: bool, ck=None,
         label = st.kind if radius is None else f"void R = {radius:g} m"
         bar = StageProgress(f"  stage {i + 1}/{len(steps)} {label}",
                             scene.solver.force_tolerance) if progress else None
+        def keep(state, i=i):  # between two releases of an excavation: checkpoint there
+            save_checkpoint(ck_path, Checkpoint(digest, i, tm, snaps, lines, "running", "",
+                                                frame=frame, partial=state))
+
         try:
-            rec = run_one(tm, st, radius, bar)
+            rec = run_one(tm, st, radius, bar, resume=partial if i == first else None,
+                          keep=keep)
         except StabilityError as exc:
             raise exc.in_stage(_stage_label(st, radius)).with_note(
                 f"{ck_path} holds the state before this stage") from exc
@@ -127,7 +140,8 @@ def _run_tunnel(scene, mesh, out: Path, say, progress: bool, ck=None,
             if i + 1 < len(steps):
                 stopped += (": the run stops there (--resume --keep-going runs the remaining "
                             "stages from the state it reached)")
-        save_checkpoint(ck_path, Checkpoint(digest, i + 1, tm, snaps, lines, status, stopped))
+        save_checkpoint(ck_path, Checkpoint(digest, i + 1, tm, snaps, lines, status, stopped,
+                                            frame=frame))
         if stopped:
             say(f"  {stopped}; {ck_path} holds that state")
     not_run = [_stage_label(st, radius) for st, radius in steps[len(lines):]]

@@ -418,36 +418,52 @@ def _bracketed(lo: tuple[float, float], hi: tuple[float, float], target: float) 
     return b_lo + min(0.9, max(0.1, t)) * (b_hi - b_lo)
 
 
+@dataclass
+class ReleaseSearch:
+    """Where a ``relax`` excavation's release search stands between two releases: all
+    that :func:`_release_search` needs to go on, so a checkpoint can hold it mid-stage."""
+
+    levels: list  # fractions still to try, in order
+    path: list  # kept equilibria, (fraction, volume loss), from (0, start)
+    rejected: list = field(default_factory=list)  # overshoots taken back
+    above: tuple | None = None  # (fraction, volume loss) of the smallest overshoot
+    lo_eff: float | None = None  # Illinois: the bracket's lower value
+    side: int = 0  # which end of the bracket moved last
+    full: bool = False  # whether the last run went to the scene's tolerances
+    runs: list = field(default_factory=list)  # StageResult of every run so far
+
+
 def _release_search(tm: TunnelModel, loop: CoupledLoop, base: np.ndarray, support: np.ndarray,
-                    stage, progress, stop):
+                    stage, progress, stop, search: ReleaseSearch | None = None,
+                    keep=None) -> tuple[CoupledLoop, ReleaseSearch]:
     """Release the wall's support by the fractions of :data:`RELEASE_LEVELS` (an
     extrapolated guess inserted below a level when the last two equilibria point short of
     it), each to equilibrium, until one has the target volume loss; an overshoot is taken
     back (the model restored) and the bracket searched (:func:`_bracketed`).
 
-    Returns the loop (a new one after a restore), the runs, the kept path of (fraction,
-    volume loss) from the start, the rejected releases, and whether the last run went to
-    the scene's tolerances.
+    ``search`` continues a search where a checkpoint left it; ``keep(loop, search)`` is
+    called between releases (the model at its last kept equilibrium), to checkpoint.
+    Returns the loop (a new one after a restore) and the search as it ended.
     """
     target = stage.volume_loss
-    runs, path, rejected = [], [(0.0, volume_loss(tm))], []
-    levels = list(RELEASE_LEVELS)
-    above = None  # (fraction, volume loss) of the smallest release found to overshoot
-    lo_eff, side = None, 0  # Illinois: the bracket's lower value, which end moved last
-    full = False  # whether the last run went to the scene's tolerances
-    while len(runs) < MAX_RELEASE_STEPS:
-        (b0, v0), (b1, v1) = path[-2] if len(path) > 1 else (None, None), path[-1]
-        if above is not None:
-            beta = _bracketed((b1, lo_eff), above, target)
-        elif levels:
-            beta = levels.pop(0)
+    if search is None:
+        search = ReleaseSearch(list(RELEASE_LEVELS), [(0.0, volume_loss(tm))])
+    sr = search
+    while len(sr.runs) < MAX_RELEASE_STEPS:
+        if keep is not None and sr.runs:
+            keep(loop, sr)
+        (b0, v0), (b1, v1) = sr.path[-2] if len(sr.path) > 1 else (None, None), sr.path[-1]
+        if sr.above is not None:
+            beta = _bracketed((b1, sr.lo_eff), sr.above, target)
+        elif sr.levels:
+            beta = sr.levels.pop(0)
             if b0 is not None and 0 < v0 < v1 < target:
                 # half way to where the volume loss, exponential in the fraction through the
                 # last two equilibria, meets the target: it grows ever faster as the ground
                 # yields, and a released support cannot be put back
                 guess = b1 + RELEASE_GUESS * math.log(target / v1) * (b1 - b0) / math.log(v1 / v0)
                 if b1 < guess < beta:
-                    levels.insert(0, beta)
+                    sr.levels.insert(0, beta)
                     beta = guess
         else:
             break
@@ -460,39 +476,40 @@ def _release_search(tm: TunnelModel, loop: CoupledLoop, base: np.ndarray, suppor
         # to a loose equilibrium first: enough to place the volume loss against the target
         # (the tail to the scene's tolerance is most of a run's steps); only a release
         # that lands near the target is taken on to it
-        runs.append(_run(tm, loop, stage, progress, stop, loosen=EXPLORE_LOOSEN))
-        vl, full = volume_loss(tm), False
-        if runs[-1].converged and VOLUME_LOSS_REACHED * target <= vl \
+        sr.runs.append(_run(tm, loop, stage, progress, stop, loosen=EXPLORE_LOOSEN))
+        vl, sr.full = volume_loss(tm), False
+        if sr.runs[-1].converged and VOLUME_LOSS_REACHED * target <= vl \
                 <= VOLUME_LOSS_OVERSHOOT * target:
-            runs.append(_run(tm, loop, stage, progress, stop))
-            vl, full = volume_loss(tm), True
-        if not runs[-1].converged:
-            path.append((beta, vl))
+            sr.runs.append(_run(tm, loop, stage, progress, stop))
+            vl, sr.full = volume_loss(tm), True
+        if not sr.runs[-1].converged:
+            sr.path.append((beta, vl))
             break
-        narrow = above is not None and above[0] - b1 < MIN_RELEASE_INCREMENT
+        narrow = sr.above is not None and sr.above[0] - b1 < MIN_RELEASE_INCREMENT
         if vl <= VOLUME_LOSS_OVERSHOOT * target or narrow:
-            path.append((beta, vl))
+            sr.path.append((beta, vl))
             if vl >= VOLUME_LOSS_REACHED * target or narrow:
                 break
-            lo_eff = vl
-            if above is not None:
-                if side == -1:  # the upper end kept twice running
-                    above = (above[0], target * math.sqrt(above[1] / target))
-                side = -1
+            sr.lo_eff = vl
+            if sr.above is not None:
+                if sr.side == -1:  # the upper end kept twice running
+                    sr.above = (sr.above[0], target * math.sqrt(sr.above[1] / target))
+                sr.side = -1
             continue
-        rejected.append((beta, vl))
-        if above is not None and side == +1:  # the lower end kept twice running
-            lo_eff = (target * math.sqrt(lo_eff / target) if lo_eff > 0
-                      else 0.5 * (lo_eff + target))
-        if lo_eff is None:
-            lo_eff = v1
-        above, side = (beta, vl), +1
+        sr.rejected.append((beta, vl))
+        if sr.above is not None and sr.side == +1:  # the lower end kept twice running
+            sr.lo_eff = (target * math.sqrt(sr.lo_eff / target) if sr.lo_eff > 0
+                         else 0.5 * (sr.lo_eff + target))
+        if sr.lo_eff is None:
+            sr.lo_eff = v1
+        sr.above, sr.side = (beta, vl), +1
         tm.fe, tm.de, tm.ke_peak, loop = pickle.loads(saved)
-        full = False
-    return loop, runs, path, rejected, full
+        sr.full = False
+    return loop, sr
 
 
-def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> StageRecord:
+def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None, resume=None,
+                   keep=None) -> StageRecord:
     """Remove the core; the wall moves by one of the scene's methods (module docstring).
 
     ``relax`` releases the support the core gave the wall in steps (:data:`RELEASE_LEVELS`),
@@ -504,8 +521,18 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
     the wall at the first moment the target is crossed would freeze a transient (the
     relaxation's pseudo-dynamics moves fine and coarse rings at different paces). The
     support left (1 - fraction) is what the lining takes when it is installed.
+
+    ``keep(state)``, when given, receives between two releases a picklable ``state`` from
+    which ``resume=state`` continues the stage (the model as it was then): the run's
+    checkpoint holds it, so an interrupted excavation loses one release, not all of them.
     """
     from geosim.fem.model import internal_forces, set_active
+
+    if resume is not None:
+        r = resume
+        followers = r["followers"]
+        return _relax(tm, stage, progress, r["loop"], r["base"], r["support"], followers,
+                      _follower_stop(tm, followers), r["notes"], r["search"], keep)
 
     model, state = tm.fe.model, tm.fe.state
     active = model.hex_active.copy()
@@ -544,12 +571,7 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
         follow(bc, state, *followers)
     tm.fe.bc = bc
     loop = _loop(tm)
-
-    def stop(_k, _r, _e):
-        if len(followers[0]):
-            follow(tm.fe.bc, tm.fe.state, *followers)
-        return False
-
+    stop = _follower_stop(tm, followers)
     if stage.method == "lining_contraction":
         runs = [_contract(tm, loop, stage, progress, stop)]
         notes["volume_loss_reached"] = volume_loss(tm)
@@ -561,14 +583,39 @@ def stage_excavate(tm: TunnelModel, stage: ExcavateStage, progress=None) -> Stag
         notes.update(_loss_notes(tm))
         return StageRecord(stage.name or "excavate", "excavate", res, notes)
 
+    return _relax(tm, stage, progress, loop, base, support, followers, stop, notes, None, keep)
+
+
+def _follower_stop(tm: TunnelModel, followers):
+    """The check callback that moves the DE section's wall with the FE rings it follows."""
+    from geosim.stages.coupled import follow
+
+    def stop(_k, _r, _e):
+        if len(followers[0]):
+            follow(tm.fe.bc, tm.fe.state, *followers)
+        return False
+
+    return stop
+
+
+def _relax(tm: TunnelModel, stage, progress, loop, base, support, followers, stop, notes,
+           search, keep) -> StageRecord:
+    """The ``relax`` excavation's release search (:func:`_release_search`) and its record."""
     target = stage.volume_loss
-    loop, runs, path, rejected, full = _release_search(tm, loop, base, support, stage,
-                                                        progress, stop)
-    if runs[-1].converged and not full:  # the last release kept was run loose only
+
+    def keep_search(loop_now, sr):
+        keep({"loop": loop_now, "base": base, "support": support, "followers": followers,
+              "notes": notes, "search": sr})
+
+    loop, sr = _release_search(tm, loop, base, support, stage, progress, stop, search,
+                               keep_search if keep is not None else None)
+    runs, path, rejected = sr.runs, sr.path, sr.rejected
+    if runs[-1].converged and not sr.full:  # the last release kept was run loose only
         runs.append(_run(tm, loop, stage, progress, stop))
         path[-1] = (path[-1][0], volume_loss(tm))
     res = _joined(runs)
     beta, vl = path[-1]
+    notes = dict(notes)
     notes.update(volume_loss_reached=vl, support_released=beta,
                  release_path=[[float(b), float(v)] for b, v in path[1:]], **_loss_notes(tm))
     if rejected:
@@ -646,7 +693,12 @@ def stage_steps(scene: TunnelScene) -> list[tuple[object, float | None]]:
     return out
 
 
-def run_one(tm: TunnelModel, stage, radius: float | None, progress=None) -> StageRecord:
+def run_one(tm: TunnelModel, stage, radius: float | None, progress=None, resume=None,
+            keep=None) -> StageRecord:
+    """Run one stage (one radius of a void stage). ``keep``/``resume``: the mid-stage
+    checkpoint of an excavation (:func:`stage_excavate`); other stages run whole."""
+    if stage.kind == "excavate":
+        return stage_excavate(tm, stage, progress, resume=resume, keep=keep)
     if stage.kind == "void":
         if tm.de is None:
             raise ConfigError("needs a DE zone", "stages.kind", stage.kind)

@@ -63,3 +63,37 @@ def test_an_overshooting_release_is_taken_back(monkeypatch):
                                                           rel=1e-9)
     u, ud = tm.fe.state.u, direct.fe.state.u
     assert abs(u - ud).max() <= 1e-9 * abs(ud).max()
+
+
+def test_an_excavation_resumes_between_releases(monkeypatch):
+    """An excavation interrupted between two releases (its state handed to ``keep`` and
+    pickled, as the run's checkpoint does) and resumed from that state ends as the
+    uninterrupted one, bit for bit (FE only, one thread), the overshoot taken back
+    included."""
+    import pickle
+
+    import geosim.stages.tunnel as tunnel
+
+    ref, ref_notes = _excavated((0.5, 0.9, 1.0), monkeypatch)
+    scene = ref.scene
+    tm = tunnel.build_tunnel(scene)
+    tunnel.run_one(tm, scene.stages[0], None)
+    kept = []
+
+    class Interrupted(Exception):
+        pass
+
+    def keep(state):
+        kept.append(pickle.dumps((tm, state)))
+        if len(kept) == 2:  # after the overshoot to 90 % was taken back
+            raise Interrupted
+
+    with pytest.raises(Interrupted):
+        tunnel.run_one(tm, scene.stages[1], None, keep=keep)
+    tm2, state = pickle.loads(kept[-1])
+    assert [b for b, _ in state["search"].rejected] == [0.9]
+    rec = tunnel.run_one(tm2, scene.stages[1], None, resume=state)
+    for key in ("release_path", "release_overshoots", "volume_loss_reached", "support_released"):
+        assert rec.notes[key] == ref_notes[key]
+    assert rec.result.steps == ref.records[1].result.steps
+    assert (tm2.fe.state.u == ref.fe.state.u).all()

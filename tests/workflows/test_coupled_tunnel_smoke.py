@@ -73,3 +73,44 @@ def test_run_coupled_writes_particles_and_void_stages(tmp_path):
     assert active[0] == n and active[-1] < active[2]  # the voids took spheres away
     assert not ds.stage_converged.values.any()  # 60 steps: honestly not in equilibrium
     assert np.isfinite(ds.lining_moment.sel(stage="void_1.25")).all()
+
+
+def test_a_coupled_run_resumed_after_its_initial_stage_writes_the_same_results(
+        tmp_path, monkeypatch):
+    """The initial stage of a coupled run moves the mesh's reference by the settlement; a
+    run resumed after it must still lay its results out on the mesh as it was before (the
+    settlement trough's nodes were once picked on the moved mesh, and the results file
+    could not be written)."""
+    import importlib.util
+    from pathlib import Path
+
+    import geosim.stages.tunnel as tunnel
+    from geosim.stages.run import run_scene
+
+    data = Path(__file__).resolve().parent / "data_resume" / "same_results.py"
+    spec = importlib.util.spec_from_file_location("same_results", data)
+    same = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(same)
+    sets = ["de_zone.subzones[0].radius_mean=0.25", "de_zone.porosity=0.45",
+            "solver.max_steps=60", "stages[3].radii=[0.75]"]
+
+    def run(out, resume=False):
+        return run_scene(load_scene("tunnel_quick", sets), out, say=lambda *_: None,
+                         coupled=True, keep_going=True, resume=resume)
+
+    run(tmp_path / "whole")
+    real = tunnel.stage_excavate
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(tunnel, "stage_excavate", interrupted)
+    try:
+        run(tmp_path / "parts")
+    except KeyboardInterrupt:
+        pass
+    monkeypatch.setattr(tunnel, "stage_excavate", real)
+    assert not (tmp_path / "parts" / "results.nc").exists()
+    run(tmp_path / "parts", resume=True)
+    same.assert_same_results(tmp_path / "whole" / "results.nc",
+                             tmp_path / "parts" / "results.nc")
