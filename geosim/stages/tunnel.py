@@ -398,6 +398,41 @@ VOLUME_LOSS_OVERSHOOT = 1.03
 MIN_RELEASE_INCREMENT = 1e-3
 #: a release is first run to this multiple of the scene's FE force and energy tolerances
 EXPLORE_LOOSEN = 10.0
+#: a release run so loose whose volume loss passes this multiple of the target is taken back
+#: at once, before its equilibrium: the ground, yielding, only loses more
+EARLY_OVERSHOOT = 1.5
+#: ... and one whose forces are within those tolerances and whose volume loss has moved by
+#: less than STEADY_CHANGE of the target over the last STEADY_CHECKS checks is taken as at
+#: its loose equilibrium: a zone of spheres keeps the finite elements' kinetic energy above
+#: its tolerance long after the wall has stopped (paper-scale zone: the FE energy ratio at
+#: 4e-4 against 1e-5 after 34,000 steps of one release, its force ratio at 1e-4)
+STEADY_CHANGE = 0.01
+STEADY_CHECKS = 40
+
+
+class _LossWatch:
+    """The check callback of a loose release run: the DE-wall followers moved, then a stop
+    when the volume loss is past :data:`EARLY_OVERSHOOT` times the target (``reason``
+    'overshoot') or has settled (:data:`STEADY_CHANGE`; 'steady')."""
+
+    def __init__(self, tm: TunnelModel, target: float, follow, force_tol: float):
+        self.tm, self.target, self.follow, self.force_tol = tm, target, follow, force_tol
+        self.reason = ""
+        self.history: list[float] = []
+
+    def __call__(self, k: int, ratio: float, e_ratio: float) -> bool:
+        self.follow(k, ratio, e_ratio)
+        v = volume_loss(self.tm)
+        if v > EARLY_OVERSHOOT * self.target:
+            self.reason = "overshoot"
+            return True
+        self.history.append(v)
+        h = self.history
+        if (ratio < self.force_tol and len(h) > STEADY_CHECKS
+                and abs(v - h[-1 - STEADY_CHECKS]) < STEADY_CHANGE * self.target):
+            self.reason = "steady"
+            return True
+        return False
 
 
 def _bracketed(lo: tuple[float, float], hi: tuple[float, float], target: float) -> float:
@@ -431,6 +466,7 @@ class ReleaseSearch:
     side: int = 0  # which end of the bracket moved last
     full: bool = False  # whether the last run went to the scene's tolerances
     runs: list = field(default_factory=list)  # StageResult of every run so far
+    out_of_steps: bool = False  # the last run ended at its step limit, not settled
 
 
 def _release_search(tm: TunnelModel, loop: CoupledLoop, base: np.ndarray, support: np.ndarray,
@@ -476,14 +512,17 @@ def _release_search(tm: TunnelModel, loop: CoupledLoop, base: np.ndarray, suppor
         # to a loose equilibrium first: enough to place the volume loss against the target
         # (the tail to the scene's tolerance is most of a run's steps); only a release
         # that lands near the target is taken on to it
-        sr.runs.append(_run(tm, loop, stage, progress, stop, loosen=EXPLORE_LOOSEN))
+        watch = _LossWatch(tm, target, stop, EXPLORE_LOOSEN * tm.scene.solver.force_tolerance)
+        sr.runs.append(_run(tm, loop, stage, progress, watch, loosen=EXPLORE_LOOSEN))
+        settled = sr.runs[-1].converged or watch.reason == "steady"
         vl, sr.full = volume_loss(tm), False
-        if sr.runs[-1].converged and VOLUME_LOSS_REACHED * target <= vl \
-                <= VOLUME_LOSS_OVERSHOOT * target:
+        if settled and VOLUME_LOSS_REACHED * target <= vl <= VOLUME_LOSS_OVERSHOOT * target:
             sr.runs.append(_run(tm, loop, stage, progress, stop))
             vl, sr.full = volume_loss(tm), True
-        if not sr.runs[-1].converged:
+            settled = sr.runs[-1].converged
+        if not settled and watch.reason != "overshoot":
             sr.path.append((beta, vl))
+            sr.out_of_steps = True
             break
         narrow = sr.above is not None and sr.above[0] - b1 < MIN_RELEASE_INCREMENT
         if vl <= VOLUME_LOSS_OVERSHOOT * target or narrow:
@@ -610,7 +649,7 @@ def _relax(tm: TunnelModel, stage, progress, loop, base, support, followers, sto
     loop, sr = _release_search(tm, loop, base, support, stage, progress, stop, search,
                                keep_search if keep is not None else None)
     runs, path, rejected = sr.runs, sr.path, sr.rejected
-    if runs[-1].converged and not sr.full:  # the last release kept was run loose only
+    if not sr.out_of_steps and not sr.full:  # the last release kept was run loose only
         runs.append(_run(tm, loop, stage, progress, stop))
         path[-1] = (path[-1][0], volume_loss(tm))
     res = _joined(runs)

@@ -45,10 +45,11 @@ def _excavated(levels, monkeypatch, guess=0.5):
 
 def test_an_overshooting_release_is_taken_back(monkeypatch):
     """Mohr-Coulomb ground (tunnel_quick without its DE zone): releasing 90 % of the
-    support overshoots the 1 % volume loss (measured 3.11 %); the model goes back to the
-    equilibrium at 50 % and a fraction in between is tried. What is kept equals releasing
-    to the fractions kept directly, without the overshoot (the same to 1e-9; measured:
-    0.5, 0.728, 0.791, 0.829 kept, 1.014 % reached)."""
+    support overshoots the 1 % volume loss (3.11 % at its equilibrium; the run is stopped
+    once past 1.5 %, measured 1.74 %); the model goes back to the equilibrium at 50 % and a
+    fraction in between is tried. What is kept equals releasing to the fractions kept
+    directly, without the overshoot (the same to 1e-9; measured: 0.5, 0.792, 0.830 kept,
+    1.018 % reached)."""
     tm, notes = _excavated((0.5, 0.9, 1.0), monkeypatch)
     print(notes)
     assert notes["release_overshoots"] and notes["release_overshoots"][0][0] == 0.9
