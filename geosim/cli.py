@@ -157,9 +157,10 @@ def mesh(scene: str | None, output: str, png: str | None, overrides: tuple[str, 
               help="With a DE zone: run the coupled FE-DE stages (the default), or only mesh "
                    "and summarise the scene.")
 @click.option("--resume", is_flag=True,
-              help="Continue an interrupted run after its last completed stage, from the "
-                   "checkpoint in the output folder (same scene and --set values; with no "
-                   "checkpoint the run starts from the beginning).")
+              help="Continue an interrupted run after its last completed stage (or the last "
+                   "release of an excavation), from the checkpoint in the output folder "
+                   "(same scene and --set values; with no checkpoint the run starts from "
+                   "the beginning).")
 @click.option("--keep-going", is_flag=True,
               help="Run the remaining stages after one that did not reach equilibrium "
                    "(by default the run stops there, exit status 1).")
