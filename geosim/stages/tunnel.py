@@ -415,14 +415,19 @@ class _LossWatch:
     when the volume loss is past :data:`EARLY_OVERSHOOT` times the target (``reason``
     'overshoot') or has settled (:data:`STEADY_CHANGE`; 'steady')."""
 
-    def __init__(self, tm: TunnelModel, target: float, follow, force_tol: float):
+    def __init__(self, tm: TunnelModel, target: float, follow, force_tol: float,
+                 progress=None, beta: float = 0.0):
         self.tm, self.target, self.follow, self.force_tol = tm, target, follow, force_tol
+        self.progress, self.beta = progress, beta
         self.reason = ""
         self.history: list[float] = []
 
     def __call__(self, k: int, ratio: float, e_ratio: float) -> bool:
         self.follow(k, ratio, e_ratio)
         v = volume_loss(self.tm)
+        if hasattr(self.progress, "detail"):
+            self.progress.detail = (f"support {100 * self.beta:.4g} % released, volume loss "
+                                    f"{100 * v:.3f} % of {100 * self.target:g} %")
         if v > EARLY_OVERSHOOT * self.target:
             self.reason = "overshoot"
             return True
@@ -512,11 +517,15 @@ def _release_search(tm: TunnelModel, loop: CoupledLoop, base: np.ndarray, suppor
         # to a loose equilibrium first: enough to place the volume loss against the target
         # (the tail to the scene's tolerance is most of a run's steps); only a release
         # that lands near the target is taken on to it
-        watch = _LossWatch(tm, target, stop, EXPLORE_LOOSEN * tm.scene.solver.force_tolerance)
+        watch = _LossWatch(tm, target, stop, EXPLORE_LOOSEN * tm.scene.solver.force_tolerance,
+                           progress, beta)
         sr.runs.append(_run(tm, loop, stage, progress, watch, loosen=EXPLORE_LOOSEN))
         settled = sr.runs[-1].converged or watch.reason == "steady"
         vl, sr.full = volume_loss(tm), False
         if settled and VOLUME_LOSS_REACHED * target <= vl <= VOLUME_LOSS_OVERSHOOT * target:
+            if hasattr(progress, "detail"):
+                progress.detail = (f"support {100 * beta:.4g} % released, volume loss "
+                                   f"{100 * vl:.3f} %: to the scene's tolerances")
             sr.runs.append(_run(tm, loop, stage, progress, stop))
             vl, sr.full = volume_loss(tm), True
             settled = sr.runs[-1].converged
