@@ -83,10 +83,13 @@ def to_grid(geom: LiningGeometry, values: np.ndarray, sections: np.ndarray,
     (n_section, n_angle) float64
     """
     out = np.full((len(sections), len(angles)), np.nan)
-    ys = np.unique(np.round(geom.y, 9))
+    # a ring's centroids share their y only to the mesh's accuracy: a model resumed on a
+    # mesh moved by the initial settlement has them microns apart, and a ring taken as the
+    # shells at exactly one y was then one shell, its value copied all the way round
+    tol = 1e-4 * max(float(np.ptp(geom.y)), 1.0)
     for i, y in enumerate(sections):
-        ring_y = ys[np.argmin(np.abs(ys - y))]
-        ring = np.flatnonzero(np.abs(geom.y - ring_y) < 1e-6)
+        ring_y = geom.y[np.argmin(np.abs(geom.y - y))]
+        ring = np.flatnonzero(np.abs(geom.y - ring_y) < tol)
         order = np.argsort(geom.angle_deg[ring])
         a = geom.angle_deg[ring][order]
         v = values[ring][order]

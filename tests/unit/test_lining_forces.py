@@ -80,3 +80,16 @@ def test_grid_interpolates_a_smooth_field(lining):
     # 16 shells round the ring: linear interpolation of cos 2phi over 22.5 degrees errs by
     # at most h^2 |f''| / 8 = 0.077; the nearest ring is within 0.14 m of each section.
     assert np.abs(grid - exact).max() < 0.077 + 0.01 * 0.14 + 1e-3
+
+
+def test_grid_takes_whole_rings_on_a_mesh_moved_by_microns(lining):
+    """A coupled run moves its mesh's reference by the initial settlement: the nodes of one
+    ring then sit microns apart along the axis. Each section must still take its whole
+    ring (once it took one shell and copied its value all round)."""
+    nodes, quads = lining
+    rng = np.random.default_rng(3)
+    moved = nodes + rng.normal(0.0, 5e-6, nodes.shape)
+    geom = lining_geometry(moved, quads, axis_z=-10.0)
+    values = np.cos(2 * np.radians(geom.angle_deg))
+    grid = to_grid(geom, values, np.array([10.0]), np.array([0.0, 90.0, 180.0, 270.0]))
+    np.testing.assert_allclose(grid[0], [1.0, -1.0, 1.0, -1.0], atol=0.08)
