@@ -33,6 +33,11 @@ log = logging.getLogger(__name__)
 #: Bump when the generation method changes, so old cache entries are not reused.
 PACKING_VERSION = 1
 
+#: Packings shipped with geosim, named as in the cache: the built-in default scene's, so
+#: that a fresh install's first run does not spend its first minute and a half packing.
+#: ``tests/unit/test_shipped_packing.py`` checks that each is what the packer builds.
+SHIPPED_DIR = Path(__file__).resolve().parent / "shipped"
+
 
 def default_cache_dir() -> Path:
     """Where packings are cached across runs: ``$GEOSIM_CACHE_DIR/packings``, else
@@ -138,7 +143,8 @@ def read_packing(path: str | Path) -> Packing:
 
 def cached(parameters: dict, build: Callable[[], Packing], cache_dir: str | Path) -> tuple[
         Packing, Path, bool]:
-    """The packing of ``parameters`` from ``cache_dir``, building and storing it if absent.
+    """The packing of ``parameters`` from ``cache_dir`` (or shipped with geosim,
+    :data:`SHIPPED_DIR`), building and storing it if absent.
 
     Returns
     -------
@@ -147,14 +153,16 @@ def cached(parameters: dict, build: Callable[[], Packing], cache_dir: str | Path
     """
     key = cache_key(parameters)
     path = Path(cache_dir) / f"packing-{key}.nc"
-    if path.exists():
+    for found in (path, SHIPPED_DIR / path.name):
+        if not found.exists():
+            continue
         try:
-            pk = read_packing(path)
+            pk = read_packing(found)
             if pk.attrs.get("cache_key") == key:
-                log.info("packing cache hit: %s", path)
-                return pk, path, True
+                log.info("packing cache hit: %s", found)
+                return pk, found, True
         except (OSError, ValueError, PackingError) as exc:
-            log.warning("ignoring unreadable cache file %s: %s", path, exc)
+            log.warning("ignoring unreadable cache file %s: %s", found, exc)
     pk = build()
     write_packing(path, pk, parameters)
     return pk, path, False
