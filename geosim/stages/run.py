@@ -3,7 +3,8 @@
 Builds and checks the mesh, writes it with its picture, the resolved scene and a summary;
 for a tunnel scene it runs the construction stages (the coupled FE-DE ones when the scene
 has a DE zone, unless ``coupled`` is false: then such a scene is only meshed) and writes
-``results.nc``. Every file is written to a temporary name and renamed, so a killed run
+``results.nc``, rewritten after every stage with the stages done so far (a long run's
+first stages can be read while it goes on). Every file is written to a temporary name and renamed, so a killed run
 leaves the previous complete file or none.
 
 Between stages the whole model is checkpointed (:mod:`geosim.stages.checkpoint`), and
@@ -142,12 +143,13 @@ def _run_tunnel(scene, mesh, out: Path, say, progress: bool, ck=None,
                             "stages from the state it reached)")
         save_checkpoint(ck_path, Checkpoint(digest, i + 1, tm, snaps, lines, status, stopped,
                                             frame=frame))
+        # the stages done so far, readable while a long run goes on (and after a crash)
+        write_dataset(build_dataset(layout, snaps, toml_text), out / "results.nc")
         if stopped:
             say(f"  {stopped}; {ck_path} holds that state")
     not_run = [_stage_label(st, radius) for st, radius in steps[len(lines):]]
-    if snaps:
-        ds = build_dataset(layout, snaps, toml_text)
-        write_dataset(ds, out / "results.nc")
+    if snaps and len(lines) == first:  # resumed with no stage left to run: write them once
+        write_dataset(build_dataset(layout, snaps, toml_text), out / "results.nc")
     return lines, not_run, stopped
 
 

@@ -146,7 +146,8 @@ def test_run_stops_with_one_line_status_2_and_resumes_from_the_checkpoint(tmp_pa
     assert lines[0].startswith("error: stage 'excavate': step 25: ")
     assert "first non-finite at element" in lines[0]
     assert "checkpoint.pkl holds the state before this stage" in lines[0]
-    assert not (out / "results.nc").exists()
+    with xr.open_dataset(out / "results.nc") as done:  # the stages before the failing one
+        assert list(done.stage.values) == ["initial"]
     from geosim.scene.load import load_scene, scene_to_toml
 
     ck = load_checkpoint(out / "checkpoint.pkl", scene_hash(scene_to_toml(load_scene(SCENE))))

@@ -110,7 +110,8 @@ def test_a_coupled_run_resumed_after_its_initial_stage_writes_the_same_results(
     except KeyboardInterrupt:
         pass
     monkeypatch.setattr(tunnel, "stage_excavate", real)
-    assert not (tmp_path / "parts" / "results.nc").exists()
+    # the stages done before the interruption are in the results file already
+    assert list(same.load(tmp_path / "parts" / "results.nc").stage.values) == ["initial"]
     run(tmp_path / "parts", resume=True)
     same.assert_same_results(tmp_path / "whole" / "results.nc",
                              tmp_path / "parts" / "results.nc")
