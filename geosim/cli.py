@@ -172,7 +172,8 @@ def run(scene: str | None, output: str | None, quiet: bool, coupled: bool, resum
 
     Writes to the output folder the resolved scene (scene.toml), the mesh (mesh.vtu) and
     its picture (mesh.png), and a summary (summary.json); a tunnel scene also runs its
-    stages to results.nc, with a checkpoint (checkpoint.pkl) after each stage. Every file
+    stages to results.nc, rewritten after each stage with the stages done so far (open it
+    while a long run goes on), and a checkpoint (checkpoint.pkl) after each stage. Every file
     is written to a temporary name and renamed, so an interrupted run never leaves a
     half-written file, and --resume continues it to the same results. Exit status: 0 done,
     1 stopped at a stage that did not converge (results written), 2 error (one line).
