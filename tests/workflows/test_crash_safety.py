@@ -1,5 +1,6 @@
-"""Crash safety: `geosim run` killed with SIGKILL at ten random moments leaves either the
-previous complete results file or none (and a readable checkpoint or none), and `--resume`
+"""Crash safety: `geosim run` killed with SIGKILL at ten random moments leaves the previous
+complete results file, none, or a complete one of the stages it had finished (and a
+readable checkpoint or none), and `--resume`
 then finishes with the results of an uninterrupted run, bit for bit (one thread)."""
 
 from __future__ import annotations
@@ -72,7 +73,6 @@ def reference(tmp_path_factory):
 
 
 def test_sigkill_at_random_moments_then_resume(reference):
-    import xarray as xr
 
     base, (first, end) = reference
     ref = base / "reference" / "results.nc"
@@ -106,10 +106,9 @@ def test_sigkill_at_random_moments_then_resume(reference):
         res = out / "results.nc"
         if res.exists():
             data = res.read_bytes()
-            if data != old:  # not the previous file: then the new one, complete
-                with xr.open_dataset(res) as ds:
-                    assert ds.sizes["stage"] == 3
-                same.assert_same_results(ref, res)
+            if data != old:  # not the previous file: then the new one, whole, with the
+                # stages done before the kill (it is rewritten after every stage)
+                same.assert_same_first_stages(ref, res)
         else:
             assert i % 2 == 0  # the previous file is never removed by a killed run
         ck = load_checkpoint(out / "checkpoint.pkl", digest)  # readable, or none

@@ -76,6 +76,7 @@ def test_resume_after_an_interruption_mid_stage_equals_the_uninterrupted_run(
     with pytest.raises(KeyboardInterrupt):
         run_scene(load_scene(SCENE), tmp_path, say=quiet)
     assert list(same.load(tmp_path / "results.nc").stage.values) == ["initial"]  # done so far
+    same.assert_same_first_stages(ref / "results.nc", tmp_path / "results.nc")
     assert load_checkpoint(tmp_path / "checkpoint.pkl", digest()).next_stage == 1
     monkeypatch.setattr(Relaxation, "step", real_step)
     said = []

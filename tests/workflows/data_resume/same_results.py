@@ -44,3 +44,28 @@ def assert_same_results(a, b, rtol: float = 0.0) -> None:
                                        err_msg=name)
         else:
             np.testing.assert_array_equal(x, y, err_msg=name)
+
+
+def assert_same_first_stages(whole, part) -> None:
+    """``part`` (a results file written part-way through a run) holds the first stages of
+    ``whole`` (the uninterrupted run's), bit for bit. Per-check histories are padded to the
+    longest stage in the file, so they are compared over ``part``'s length."""
+    whole = load(whole) if isinstance(whole, (str, Path)) else whole
+    part = load(part) if isinstance(part, (str, Path)) else part
+    k = part.sizes["stage"]
+    assert 1 <= k <= whole.sizes["stage"]
+    assert sorted(part.variables) == sorted(whole.variables)
+    assert part.attrs == whole.attrs
+    for name in part.variables:
+        if name in CLOCK:
+            continue
+        w = whole[name]
+        if "stage" in w.dims:
+            w = w.isel(stage=slice(0, k))
+        w = w.isel({d: slice(0, part.sizes[d]) for d in w.dims if d != "stage"})
+        x, y = w.values, part[name].values
+        assert x.shape == y.shape, name
+        if name == "stage_message":
+            x = np.array([TIMED.sub("", str(s)) for s in x])
+            y = np.array([TIMED.sub("", str(s)) for s in y])
+        np.testing.assert_array_equal(x, y, err_msg=name)
