@@ -4,8 +4,9 @@ Builds and checks the mesh, writes it with its picture, the resolved scene and a
 for a tunnel scene it runs the construction stages (the coupled FE-DE ones when the scene
 has a DE zone, unless ``coupled`` is false: then such a scene is only meshed) and writes
 ``results.nc``, rewritten after every stage with the stages done so far (a long run's
-first stages can be read while it goes on). Every file is written to a temporary name and renamed, so a killed run
-leaves the previous complete file or none.
+first stages can be read while it goes on). Every file is written to a temporary name and
+renamed, so a killed run leaves a complete file (of the stages it finished, or a previous
+run's) or none.
 
 Between stages the whole model is checkpointed (:mod:`geosim.stages.checkpoint`), and
 ``resume`` continues an interrupted run after its last completed stage, to the same
@@ -95,6 +96,10 @@ def _run_tunnel(scene, mesh, out: Path, say, progress: bool, ck=None,
         layout.particle_radius = particle_radius(tm)
         frame = (layout, line, probe_nodes(scene, tm.mesh))
     layout, line, probes = frame
+
+    def write_results():
+        write_dataset(build_dataset(layout, snaps, toml_text), out / "results.nc")
+
     if ck is None:
         save_checkpoint(ck_path, Checkpoint(digest, 0, tm, frame=frame))
     stopped = ""
@@ -143,13 +148,12 @@ def _run_tunnel(scene, mesh, out: Path, say, progress: bool, ck=None,
                             "stages from the state it reached)")
         save_checkpoint(ck_path, Checkpoint(digest, i + 1, tm, snaps, lines, status, stopped,
                                             frame=frame))
-        # the stages done so far, readable while a long run goes on (and after a crash)
-        write_dataset(build_dataset(layout, snaps, toml_text), out / "results.nc")
+        write_results()  # the stages done so far: readable while a long run goes on
         if stopped:
             say(f"  {stopped}; {ck_path} holds that state")
     not_run = [_stage_label(st, radius) for st, radius in steps[len(lines):]]
     if snaps and len(lines) == first:  # resumed with no stage left to run: write them once
-        write_dataset(build_dataset(layout, snaps, toml_text), out / "results.nc")
+        write_results()
     return lines, not_run, stopped
 
 
