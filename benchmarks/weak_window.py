@@ -1,0 +1,44 @@
+"""``geosim run`` with the soil in a box given other Mohr-Coulomb angles: a 'weak window'.
+
+    WEAK_BOX='-3,3,9,11,-10,0' WEAK='24,0' \
+        python benchmarks/weak_window.py run tunnel_quick --set de_zone.enabled=false ...
+
+The soil elements whose centroids lie in the box (x0,x1,y0,y1,z0,z1, m) take friction and
+dilatancy angles WEAK (degrees, 'phi,psi'); everything else is the scene's. Run FE-only with
+the DE zone's box, this asks which continuum the coupled run's granular zone acts as: if a
+window of some (phi, psi) gives the coupled run's lining forces, the coupling hands the
+lining what that ground would, and the gap to the FE-only run is the zone's strength.
+Used for the equivalent-ground comparison in docs/validation.md.
+"""
+
+import dataclasses
+import os
+import sys
+
+import numpy as np
+
+import geosim.fem.model as fm
+
+box = np.array([float(v) for v in os.environ["WEAK_BOX"].split(",")]).reshape(3, 2)
+phi, psi = (float(v) for v in os.environ["WEAK"].split(","))
+_build_model = fm.build_model
+
+
+def _weak_build_model(mesh, materials, hex_material=0, *args, **kwargs):
+    centroid = mesh.nodes[mesh.hex8].mean(axis=1)
+    inside = np.all((centroid >= box[:, 0]) & (centroid <= box[:, 1]), axis=1)
+    ids = np.broadcast_to(np.asarray(hex_material), (len(mesh.hex8),)).copy()
+    soil = materials[int(ids[0])]
+    materials = list(materials) + [dataclasses.replace(soil, phi=phi, psi=psi)]
+    ids[inside] = len(materials) - 1
+    print(f"weak window: {int(inside.sum())} of {len(ids)} soil elements at phi {phi}, "
+          f"psi {psi}", file=sys.stderr)
+    return _build_model(mesh, materials, ids, *args, **kwargs)
+
+
+fm.build_model = _weak_build_model
+
+from geosim.cli import main  # noqa: E402
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
