@@ -295,7 +295,9 @@ def _initial_with_spheres(tm: TunnelModel, stage, progress) -> tuple[StageResult
             f"DE zone above the crown: sigma_v {notes['de_sigma_v_Pa'] / 1e3:.1f} kPa, "
             f"sigma_h {notes['de_sigma_h_Pa'] / 1e3:.1f} kPa (K = {notes['de_k']:.2f}); the "
             f"K0 field there: {notes['k0_sigma_v_Pa'] / 1e3:.1f} and "
-            f"{notes['k0_sigma_h_Pa'] / 1e3:.1f} kPa (K0 = {stage.k0:g})")
+            f"{notes['k0_sigma_h_Pa'] / 1e3:.1f} kPa (K0 = {stage.k0:g})"
+            + (f"; on the crown sigma_v is {100 * notes['de_sigma_v_crown_over_overburden']:.0f} %"
+               " of its overburden" if "de_sigma_v_crown_over_overburden" in notes else ""))
     return res, notes
 
 
@@ -304,7 +306,8 @@ def de_stress_report(tm: TunnelModel, k0: float) -> dict:
 
     Love-Weber average over the part of the zone above the tunnel crown, two mean radii in
     from its faces, against sigma_v = rho g |z|, sigma_h = K0 sigma_v at that box's
-    mid-depth (compression positive here, Pa).
+    mid-depth (compression positive here, Pa); and the vertical stress of the column of
+    spheres standing on the crown (±3D/16 across, D/4 high) against its overburden.
     """
     from geosim.dem.measure import average_stress
 
@@ -319,7 +322,18 @@ def de_stress_report(tm: TunnelModel, k0: float) -> dict:
     sig = -average_stress(de.state, de.materials, de.nl, lo, hi)
     rho = scene.materials[scene.domain.material].density
     sv = rho * tm.gravity * -0.5 * (lo[2] + hi[2])
-    return {"de_stress_box_m": [lo.tolist(), hi.tolist()],
+    # the column standing on the crown (a quarter of a diameter wide and high), where a zone
+    # settled onto a still core gathers its weight (docs/validation.md, "Above the crown")
+    d = scene.tunnel.diameter
+    clo = np.array([-0.1875 * d, zone.y[0] + 2 * r, crown + 2 * r])
+    chi = np.array([0.1875 * d, zone.y[1] - 2 * r, crown + 2 * r + 0.25 * d])
+    column = {}
+    if zone.z[0] <= crown and np.all(chi > clo) and zone.x[0] < clo[0] and chi[0] < zone.x[1]:
+        cv = -average_stress(de.state, de.materials, de.nl, clo, chi)[2, 2]
+        column = {"de_crown_column_box_m": [clo.tolist(), chi.tolist()],
+                  "de_sigma_v_crown_over_overburden":
+                      float(cv / (rho * tm.gravity * -0.5 * (clo[2] + chi[2])))}
+    return {"de_stress_box_m": [lo.tolist(), hi.tolist()], **column,
             "de_sigma_v_Pa": float(sig[2, 2]), "de_sigma_h_Pa": float(0.5 * (sig[0, 0] + sig[1, 1])),
             "k0_sigma_v_Pa": float(sv), "k0_sigma_h_Pa": float(k0 * sv),
             "de_sigma_v_over_k0_field": float(sig[2, 2] / sv) if sv > 0 else float("nan"),

@@ -43,6 +43,10 @@ def test_de_zone_continues_the_k0_field(coupled):
     # docs/validation.md)
     assert abs(init["de_sigma_h_Pa"] / init["k0_sigma_h_Pa"] - 1) < 0.25
     assert 0.4 < init["de_sigma_v_over_k0_field"] < 1.1
+    # the column on the crown carries more than its overburden, the zone having settled onto
+    # a still FE core (measured 114 % here and 121 % at paper scale, 96.6 % with a core of
+    # spheres, docs/validation.md "Above the crown"); past 130 % the physics has changed
+    assert 0.9 < init["de_sigma_v_crown_over_overburden"] < 1.3
 
 
 def test_relaxation_reaches_the_volume_loss(coupled):
