@@ -15,19 +15,25 @@ with open(path, "rb") as f:
     ck = pickle.load(f)
 tm = ck.tm
 zc = -tm.scene.tunnel.axis_depth; crown = zc + tm.scene.tunnel.diameter / 2
+if tm.de is None:  # element centroids and mean stresses, once (compression positive)
+    from geosim.fem.model import hex_stress
+
+    centroid = tm.mesh.nodes[tm.mesh.hex8].mean(axis=1)
+    fe_sigma = -hex_stress(tm.fe.model, tm.fe.state)
+
+
 def box(lo, hi):
     if tm.de is not None:
         from geosim.dem.measure import average_stress
         de = tm.de.solver
         s = -average_stress(de.state, de.materials, de.nl, np.array(lo), np.array(hi))
         return s[0, 0] / 1e3, s[2, 2] / 1e3
-    from geosim.fem.model import hex_stress
-    c = (tm.mesh.nodes[tm.mesh.hex8]).mean(axis=1)
-    inb = np.all((c >= lo) & (c <= hi), axis=1) & tm.fe.model.hex_active
+    inb = np.all((centroid >= lo) & (centroid <= hi), axis=1) & tm.fe.model.hex_active
     if not inb.any():
         return float("nan"), float("nan")
-    s = -hex_stress(tm.fe.model, tm.fe.state)[inb]
-    return s[:, 0].mean() / 1e3, s[:, 2].mean() / 1e3
+    return fe_sigma[inb, 0].mean() / 1e3, fe_sigma[inb, 2].mean() / 1e3
+
+
 print(path, "after", ck.lines[-1]["name"])
 print("above the crown, |x| < 0.75:")
 for z0 in np.arange(crown + 0.25, crown + 6.0, 1.0):
