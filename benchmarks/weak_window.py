@@ -1,10 +1,14 @@
-"""``geosim run`` with the soil in a box given other Mohr-Coulomb angles: a 'weak window'.
+"""``geosim run`` with the soil in a box given other Mohr-Coulomb values: a 'weak window'.
 
     WEAK_BOX='-3,3,9,11,-10,0' WEAK='24,0' \
         python benchmarks/weak_window.py run tunnel_quick --set de_zone.enabled=false ...
+    WEAK_BOX='-12,12,7.75,12.25,-10,0' WEAK='30,30,48e6,0.47' \
+        python benchmarks/weak_window.py run tunnel_void --set de_zone.enabled=false ...
 
 The soil elements whose centroids lie in the box (x0,x1,y0,y1,z0,z1, m) take friction and
-dilatancy angles WEAK (degrees, 'phi,psi'); everything else is the scene's. Run FE-only with
+dilatancy angles WEAK (degrees, 'phi,psi'), and with 'phi,psi,E,nu' also Young's modulus
+(Pa) and Poisson's ratio (a 'soft window': the zone's stiffness in a triaxial test);
+everything else is the scene's. Run FE-only with
 the DE zone's box, this asks which continuum the coupled run's granular zone acts as: if a
 window of some (phi, psi) gives the coupled run's lining forces, the coupling hands the
 lining what that ground would, and the gap to the FE-only run is the zone's strength.
@@ -20,7 +24,11 @@ import numpy as np
 import geosim.fem.model as fm
 
 box = np.array([float(v) for v in os.environ["WEAK_BOX"].split(",")]).reshape(3, 2)
-phi, psi = (float(v) for v in os.environ["WEAK"].split(","))
+weak = [float(v) for v in os.environ["WEAK"].split(",")]
+if len(weak) not in (2, 4):
+    raise SystemExit(f"WEAK must be 'phi,psi' or 'phi,psi,E,nu', got {os.environ['WEAK']!r}")
+phi, psi = weak[:2]
+stiff = {"E": weak[2], "nu": weak[3]} if len(weak) == 4 else {}
 _build_model = fm.build_model
 
 
@@ -29,10 +37,11 @@ def _weak_build_model(mesh, materials, hex_material=0, *args, **kwargs):
     inside = np.all((centroid >= box[:, 0]) & (centroid <= box[:, 1]), axis=1)
     ids = np.broadcast_to(np.asarray(hex_material), (len(mesh.hex8),)).copy()
     soil = materials[int(ids[0])]
-    materials = list(materials) + [dataclasses.replace(soil, phi=phi, psi=psi)]
+    materials = list(materials) + [dataclasses.replace(soil, phi=phi, psi=psi, **stiff)]
     ids[inside] = len(materials) - 1
     print(f"weak window: {int(inside.sum())} of {len(ids)} soil elements at phi {phi}, "
-          f"psi {psi}", file=sys.stderr)
+          f"psi {psi}" + (f", E {stiff['E']:.4g} Pa, nu {stiff['nu']:g}" if stiff else ""),
+          file=sys.stderr)
     return _build_model(mesh, materials, ids, *args, **kwargs)
 
 
