@@ -8,7 +8,8 @@
 The soil elements whose centroids lie in the box (x0,x1,y0,y1,z0,z1, m) take friction and
 dilatancy angles WEAK (degrees, 'phi,psi'), and with 'phi,psi,E,nu' also Young's modulus
 (Pa) and Poisson's ratio (a 'soft window': the zone's stiffness in a triaxial test);
-everything else is the scene's. Run FE-only with
+everything else is the scene's. WEAK_K0 (optional) sets the box's initial sigma_h / sigma_v
+in place of the stage's K0, as the settled spheres have their own (de_k of `initial`). Run FE-only with
 the DE zone's box, this asks which continuum the coupled run's granular zone acts as: if a
 window of some (phi, psi) gives the coupled run's lining forces, the coupling hands the
 lining what that ground would, and the gap to the FE-only run is the zone's strength.
@@ -46,6 +47,18 @@ def _weak_build_model(mesh, materials, hex_material=0, *args, **kwargs):
 
 
 fm.build_model = _weak_build_model
+
+if os.environ.get("WEAK_K0"):
+    k_box = float(os.environ["WEAK_K0"])
+    _geostatic = fm.geostatic_stress
+
+    def _box_geostatic(model, K0, *args, **kwargs):
+        out = _geostatic(model, K0, *args, **kwargs)
+        inside = model.hex.mat == model.hex.mat.max()  # the window's material, added last
+        out[inside, 0] = out[inside, 1] = k_box * out[inside, 2]
+        return out
+
+    fm.geostatic_stress = _box_geostatic
 
 from geosim.cli import main  # noqa: E402
 
