@@ -9,22 +9,58 @@ the model is pickled as ``OUT_<stage>.pkl`` in the checkpoint's own layout, whic
 ``benchmarks/lining_along_axis.py OUT_line.pkl --sections 41`` reads. The stages are
 validated as a scene's ``stages`` are (same fields, same errors). Used for the
 contraction comparison at paper scale in docs/validation.md.
+
+A fourth argument, JSON ``{"kn": Pa, "friction": degrees}``, first gives every sphere and
+facet contact that law and brings the model back to equilibrium as ``initial`` ends (the
+FE displacement folded into the mesh, strains zeroed; saved as ``OUT_settled.pkl``): the
+same packing and state under a stiffer law, for the stiffness test in docs/validation.md.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 import pickle
 import sys
 import time
 
+import numpy as np
 from pydantic import TypeAdapter
 
 from geosim.scene.model import TunnelScene
-from geosim.stages.tunnel import run_one
+from geosim.stages.tunnel import _loop, _run, run_one
 
 
-def main(src: str, out: str, stages_json: str) -> None:
+def with_law(ck, law: dict, out: str) -> None:
+    """Give the spheres and facets ``law`` and re-equilibrate the model as ``initial`` ends."""
+    from geosim.scene.model import InitialStage
+
+    tm = ck.tm
+    m = tm.de.solver.materials
+    kw = {}
+    if "kn" in law:
+        kw["young"] = np.full_like(m.young, float(law["kn"]))
+    if "friction" in law:
+        kw["friction_angle"] = np.full_like(m.young, math.radians(float(law["friction"])))
+    tm.de.solver.materials = dataclasses.replace(m, **kw)
+    loop = _loop(tm)
+    t = time.perf_counter()
+    res = _run(tm, loop, InitialStage(kind="initial", k0=1.0), None)  # k0 is not used here
+    st = tm.fe.state
+    tm.mesh.nodes += st.u
+    if tm.fe.model.mesh is not tm.mesh:
+        tm.fe.model.mesh.nodes += st.u
+    st.u[:] = 0.0
+    st.v[:] = 0.0
+    st.hex_strain[:] = 0.0
+    print(f"law {law}: dt {loop.dt:.3g} s, back in equilibrium {res.converged} after "
+          f"{res.steps} steps, {time.perf_counter() - t:.0f} s", flush=True)
+    with open(f"{out}_settled.pkl", "wb") as f:
+        pickle.dump(ck, f, protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def main(src: str, out: str, stages_json: str, law_json: str | None = None) -> None:
     stages = TypeAdapter(TunnelScene.model_fields["stages"].annotation).validate_python(
         json.loads(stages_json))
     t0 = time.perf_counter()
@@ -33,6 +69,8 @@ def main(src: str, out: str, stages_json: str) -> None:
     done = [line["name"] for line in ck.lines]
     print(f"{src}: after {done[-1] if done else 'nothing'}, loaded in "
           f"{time.perf_counter() - t0:.0f} s", flush=True)
+    if law_json:
+        with_law(ck, json.loads(law_json), out)
     for st in stages:
         if st.kind == "void":
             raise SystemExit("void stages: run them with geosim run --resume")
@@ -47,6 +85,6 @@ def main(src: str, out: str, stages_json: str) -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 4:
+    if len(sys.argv) not in (4, 5):
         raise SystemExit(__doc__)
     main(*sys.argv[1:])
