@@ -29,7 +29,7 @@ import numpy as np
 from pydantic import TypeAdapter
 
 from geosim.scene.model import TunnelScene
-from geosim.stages.tunnel import _loop, _run, run_one
+from geosim.stages.tunnel import _loop, _run, reset_displacements, run_one
 
 
 def with_law(ck, law: dict, out: str) -> None:
@@ -47,13 +47,7 @@ def with_law(ck, law: dict, out: str) -> None:
     loop = _loop(tm)
     t = time.perf_counter()
     res = _run(tm, loop, InitialStage(kind="initial", k0=1.0), None)  # k0 is not used here
-    st = tm.fe.state
-    tm.mesh.nodes += st.u
-    if tm.fe.model.mesh is not tm.mesh:
-        tm.fe.model.mesh.nodes += st.u
-    st.u[:] = 0.0
-    st.v[:] = 0.0
-    st.hex_strain[:] = 0.0
+    reset_displacements(tm)
     print(f"law {law}: dt {loop.dt:.3g} s, back in equilibrium {res.converged} after "
           f"{res.steps} steps, {time.perf_counter() - t:.0f} s", flush=True)
     with open(f"{out}_settled.pkl", "wb") as f:

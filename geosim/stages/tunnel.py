@@ -234,19 +234,28 @@ def stage_initial(tm: TunnelModel, stage: InitialStage, progress=None) -> StageR
         res = _run(tm, _loop(tm), stage, progress)
     else:
         res, notes = _initial_with_spheres(tm, stage, progress)
+    umax = reset_displacements(tm)
+    return StageRecord(stage.name or "initial", "initial", res,
+                       {"max_displacement_reset_m": umax, **notes})
+
+
+def reset_displacements(tm: TunnelModel) -> float:
+    """End of ``initial``: displacements, velocities and strains count from here.
+
+    With spheres, the mesh's reference moves to where the ground has settled (a few mm; the
+    elements keep their geometry, small strain), so that zeroing the displacements leaves
+    every facet where the spheres rest on it. Returns the largest displacement reset (m).
+    """
+    state = tm.fe.state
     umax = float(np.abs(state.u).max())
     if tm.de is not None:
-        # The spheres rest on the facets where the ground has settled: move the mesh's
-        # reference there (a few mm; the elements keep their geometry, small strain) so
-        # that zeroing the displacements leaves every facet in place.
         tm.mesh.nodes += state.u
         if tm.fe.model.mesh is not tm.mesh:
             tm.fe.model.mesh.nodes += state.u
     state.u[:] = 0.0
     state.v[:] = 0.0
     state.hex_strain[:] = 0.0  # strains count from the geostatic state
-    return StageRecord(stage.name or "initial", "initial", res,
-                       {"max_displacement_reset_m": umax, **notes})
+    return umax
 
 
 def _initial_with_spheres(tm: TunnelModel, stage, progress) -> tuple[StageResult, dict]:
