@@ -8,7 +8,7 @@ the whole scene and under a reordering of the spheres.
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from geosim.interface import Interface, build_facets, interface_forces
@@ -106,7 +106,9 @@ def test_newton_third_law_and_moment_balance(seed, n_s):
     pos, vel, ang, r = _spheres(rng, n_s)
     node_v = rng.normal(0, 0.3, nodes.shape)
     f, t, nf, itf = _call(nodes, fac, pos, vel, ang, r, node_v)
-    assert itf.n_contacts > 0 or n_s < 3
+    # three random spheres can all miss the surface (seed 124193038): such a draw
+    # shows nothing about the balance, so it is discarded, not passed
+    assume(itf.n_contacts > 0)
     scale = max(1.0, np.abs(f).max())
     np.testing.assert_allclose(nf.sum(axis=0), -f.sum(axis=0), atol=1e-9 * scale)
     # moments about the origin: sphere forces at the centres plus torques, nodal forces
